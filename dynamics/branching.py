@@ -1,0 +1,124 @@
+"""Exact and smooth branch primitives: one physics code, two variants.
+
+Every equation in :mod:`dynamics` is written once against an :class:`Ops`
+object. ``Ops.exact()`` keeps the branches as the papers write them
+(``fmax``, ``fmin``, ``if_else``); ``Ops.smooth(sharpness)`` replaces each
+branch by a C-infinity blend (log-sum-exp softplus, tanh steps, hyperbolic
+absolute value), so IPOPT sees across every switch.
+
+Each primitive takes a ``width``: the length, in the units of its argument,
+over which the smooth blend changes. It is divided by the sharpness, so a
+larger sharpness is closer to the exact variant. ``width`` is ignored by the
+exact variant. The physics code picks widths that make sense for the quantity
+(e.g. 1e-3 m for lengths of a few centimetres, 0.02 rad for angles).
+
+Notes
+-----
+``if_else`` is never used by the smooth variant: its derivative ignores the
+condition (see ``shared/notes/casadi.md``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+
+
+@dataclass(frozen=True)
+class Ops:
+    """Branch primitives for the exact (``sharpness=None``) or smooth variant.
+
+    Parameters
+    ----------
+    sharpness : float or None
+        ``None`` for the exact variant. Otherwise a positive number: blends
+        act over ``width / sharpness``.
+    """
+
+    sharpness: float | None = None
+
+    @staticmethod
+    def exact() -> "Ops":
+        return Ops(None)
+
+    @staticmethod
+    def smooth(sharpness: float = 1.0) -> "Ops":
+        if not sharpness > 0:
+            raise ValueError(f"sharpness = {sharpness} is out of range: allowed (0, inf)")
+        return Ops(float(sharpness))
+
+    @property
+    def is_smooth(self) -> bool:
+        return self.sharpness is not None
+
+    def _w(self, width: float) -> float:
+        assert self.sharpness is not None
+        return width / self.sharpness
+
+    # -- primitives -----------------------------------------------------
+    def relu(self, x, width: float):
+        """max(x, 0); smooth: softplus w * log(1 + exp(x / w)), stable form."""
+        if not self.is_smooth:
+            return ca.fmax(x, 0)
+        w = self._w(width)
+        return w * ca.logsumexp(ca.vertcat(0, x / w)) if _is_scalar(x) else _map1(
+            lambda xi: w * ca.logsumexp(ca.vertcat(0, xi / w)), x
+        )
+
+    def max(self, a, b, width: float):
+        """max(a, b) = b + relu(a - b)."""
+        if not self.is_smooth:
+            return ca.fmax(a, b)
+        return b + self.relu(a - b, width)
+
+    def min(self, a, b, width: float):
+        """min(a, b) = a - relu(a - b)."""
+        if not self.is_smooth:
+            return ca.fmin(a, b)
+        return a - self.relu(a - b, width)
+
+    def clip(self, x, lo, hi, width: float):
+        """min(max(x, lo), hi)."""
+        return self.min(self.max(x, lo, width), hi, width)
+
+    def abs(self, x, width: float):
+        """|x|; smooth: sqrt(x^2 + w^2) - w (zero at zero, C-infinity)."""
+        if not self.is_smooth:
+            return ca.fabs(x)
+        w = self._w(width)
+        return ca.sqrt(x * x + w * w) - w
+
+    def step(self, x, width: float):
+        """Heaviside H(x) (1 for x >= 0); smooth: (1 + tanh(x / w)) / 2."""
+        if not self.is_smooth:
+            return ca.if_else(x >= 0, 1.0, 0.0)
+        w = self._w(width)
+        return 0.5 * (1 + ca.tanh(x / w))
+
+    def sign(self, x, width: float):
+        """sign(x); smooth: tanh(x / w)."""
+        if not self.is_smooth:
+            return ca.sign(x)
+        return ca.tanh(x / self._w(width))
+
+    def where(self, x, a, b, width: float):
+        """``a`` where x >= 0 else ``b``; smooth: a blend by :meth:`step`."""
+        if not self.is_smooth:
+            return ca.if_else(x >= 0, a, b)
+        h = self.step(x, width)
+        return h * a + (1 - h) * b
+
+
+def _is_scalar(x) -> bool:
+    try:
+        return x.numel() == 1
+    except AttributeError:
+        return True
+
+
+def _map1(f, x):
+    return ca.vertcat(*[f(x[i]) for i in range(x.numel())]).reshape(x.shape)
+
+
+EXACT = Ops.exact()

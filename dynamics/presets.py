@@ -1,0 +1,125 @@
+"""Named parameter sets with their sources.
+
+Soils
+-----
+``icra2019``
+    Seed paper, Pavlov & Johnson (ICRA 2019), Table I (Soil Direct #90 sand):
+    phi 29 deg, c 0, n 1.0, k_c 0.9 kN/m^(n+1), k_phi 1523.4 kN/m^(n+2),
+    K 0.025 m. Density not given: 1500 kg/m^3 assumed (typical loose sand).
+``icra2019-calibrated``
+    A later calibration of the same sand by the seed paper's authors, as
+    recorded in ``shared/notes/terramechanics.md``: lumped k = k_c/b + k_phi =
+    8000 kN/m^(n+2) (stored as k_phi, k_c = 0), n = 1.46, c = 1.0 kPa,
+    phi 29 deg, K = 0.021 m, density 1330 kg/m^3. The slip-dependent exponent
+    (+0.01 s) is not modelled.
+``dry-sand``
+    Wong, *Theory of Ground Vehicles* (4th ed., 2008), Table 2.3, dry sand:
+    n 1.1, k_c 0.99, k_phi 1528.43, c 1.04 kPa, phi 28 deg; K 0.025 m
+    (upper end of Wong's 0.01-0.025 m for sand); density 1600 kg/m^3.
+``lunar``
+    Nagaoka dissertation (2011), Table 3.4, lunar soil simulant: phi 35 deg,
+    c 170 Pa, k_phi 814.4 kN/m^(n+2), k_c 1379 N/m^(n+1), K 0.018 m, n 1.0,
+    c1 0.4, c2 0.15; density 1600 kg/m^3 assumed, lunar gravity not applied
+    (gravity belongs to the rover).
+``toyoura``
+    Ishigami et al. (J. Field Robotics 2007), Toyoura sand: n 1.0,
+    k_c 1.37, k_phi 814, c 0.8 kPa, phi 37.2 deg, K 0.01 m (the paper lets
+    K_y depend on slip angle; a constant is used here), c1 0.4, c2 0.15;
+    density 1500 kg/m^3.
+``sandy-loam``
+    Wong (2008), Table 2.3, sandy loam (11 % moisture): n 0.7, k_c 5.27,
+    k_phi 1515.04, c 1.7 kPa, phi 29 deg, K 0.025 m; density 1700 kg/m^3.
+
+Wheels
+------
+``k10-mini``
+    Seed paper Table I: r 48 mm, b 50 mm, h_g 5 mm, zeta 0.1; mu = 0.1
+    (the notes' grouser blend; zeta already includes mu).
+
+Rovers
+------
+``k10-mini``
+    NASA Ames K10 mini ("microwave-sized"). Mass 4.08 kg so that each wheel
+    carries the seed paper's 10 N under Earth gravity; wheelbase 0.30 m,
+    track 0.30 m, pivot 0.12 m above ground at mid-wheelbase. Geometry is an
+    estimate: the paper gives none.
+"""
+
+from __future__ import annotations
+
+from .params import Rover, Soil, Wheel
+
+SOILS: dict[str, Soil] = {
+    "icra2019": Soil.from_table(
+        phi_deg=29.0, c_kpa=0.0, n=1.0, k_c_table=0.9, k_phi_table=1523.4, K=0.025,
+        density=1500.0, name="icra2019",
+        source="Pavlov & Johnson, ICRA 2019, Table I (Soil Direct #90 sand)",
+    ),
+    "icra2019-calibrated": Soil.from_table(
+        phi_deg=29.0, c_kpa=1.0, n=1.46, k_c_table=0.0, k_phi_table=8000.0, K=0.021,
+        density=1330.0, name="icra2019-calibrated",
+        source="later calibration of Soil Direct #90 by the seed paper's authors "
+        "(shared/notes/terramechanics.md)",
+    ),
+    "dry-sand": Soil.from_table(
+        phi_deg=28.0, c_kpa=1.04, n=1.1, k_c_table=0.99, k_phi_table=1528.43, K=0.025,
+        density=1600.0, c1=0.43, c2=0.32, name="dry-sand",
+        source="Wong, Theory of Ground Vehicles, 4th ed. 2008, Table 2.3",
+    ),
+    "lunar": Soil.from_table(
+        phi_deg=35.0, c_kpa=0.17, n=1.0, k_c_table=1.379, k_phi_table=814.4, K=0.018,
+        density=1600.0, slip_sinkage=0.02, name="lunar",
+        source="Nagaoka, PhD dissertation 2011, Table 3.4 (lunar soil simulant)",
+    ),
+    "toyoura": Soil.from_table(
+        phi_deg=37.2, c_kpa=0.8, n=1.0, k_c_table=1.37, k_phi_table=814.0, K=0.01,
+        density=1500.0, name="toyoura",
+        source="Ishigami et al., J. Field Robotics 24(3) 2007 (Toyoura sand)",
+    ),
+    "sandy-loam": Soil.from_table(
+        phi_deg=29.0, c_kpa=1.7, n=0.7, k_c_table=5.27, k_phi_table=1515.04, K=0.025,
+        density=1700.0, name="sandy-loam",
+        source="Wong, Theory of Ground Vehicles, 4th ed. 2008, Table 2.3",
+    ),
+}
+
+WHEELS: dict[str, Wheel] = {
+    "k10-mini": Wheel(
+        radius=0.048, width=0.050, grouser_height=0.005, grouser_tip_ratio=0.1,
+        grouser_fill=0.1, name="k10-mini",
+        source="Pavlov & Johnson, ICRA 2019, Table I (K10 mini wheel)",
+    ),
+}
+
+ROVERS: dict[str, Rover] = {
+    "k10-mini": Rover(
+        mass=4.0 * 10.0 / 9.81, wheelbase=0.30, track=0.30, wheel=WHEELS["k10-mini"],
+        cg_x=0.0, pivot_x=0.0, pivot_height=0.12, name="k10-mini",
+        source="NASA Ames K10 mini; 10 N per wheel as in the seed paper, geometry estimated",
+    ),
+}
+
+
+class UnknownPreset(ValueError):
+    """A preset name that is not in the table; the message lists the allowed names."""
+
+
+def _get(table: dict, kind: str, name: str):
+    if name not in table:
+        raise UnknownPreset(f"{kind} = '{name}' is unknown: allowed {', '.join(sorted(table))}")
+    return table[name]
+
+
+def soil(name: str) -> Soil:
+    """Soil preset by name (see module docstring for sources)."""
+    return _get(SOILS, "soil", name)
+
+
+def wheel(name: str) -> Wheel:
+    """Wheel preset by name."""
+    return _get(WHEELS, "wheel", name)
+
+
+def rover(name: str) -> Rover:
+    """Rover preset by name."""
+    return _get(ROVERS, "rover", name)
