@@ -1,0 +1,211 @@
+"""The typed Problem: plain, immutable, picklable data in SI units.
+
+A YAML spec (:mod:`planner.spec`) is validated and converted into a
+:class:`Problem`; the solver (:mod:`planner.schedule`) consumes only this.
+Everything here is numbers, tuples and the frozen parameter dataclasses of
+:mod:`dynamics.params`, so a Problem crosses a process boundary (a local pool
+or a Dask worker) as is and the solver is built inside the worker.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field
+from typing import Literal
+
+import numpy as np
+
+from dynamics.params import Rover, Soil
+
+WheelPosition = Literal["front-left", "front-right", "rear-left", "rear-right"]
+WHEEL_POSITIONS: tuple[str, ...] = ("front-left", "front-right", "rear-left", "rear-right")
+
+INF = math.inf
+
+
+@dataclass(frozen=True)
+class Interval:
+    """Closed interval [lo, hi] in SI units (radians for angles)."""
+
+    lo: float
+    hi: float
+
+    def contains(self, x: float, tol: float = 0.0) -> bool:
+        return self.lo - tol <= x <= self.hi + tol
+
+
+@dataclass(frozen=True)
+class Target:
+    """Target cross-section per station, sampled on a lateral grid.
+
+    Attributes
+    ----------
+    y : tuple of float
+        Lateral grid [m], positive to the right of travel, 0 at the wheel's
+        footprint centre on the undisturbed surface (as the trench model).
+    z : tuple of tuple of float
+        Target height z[station][j] at y[j] [m], 0 = undisturbed surface, up.
+    weight : tuple of float
+        Per-grid-point weight of the profile mismatch [-] (e.g. 0 where the
+        target does not care).
+    kind : str
+        The spec's target kind, for reports ("depth-width", "polyline",
+        "one-side", "ramp").
+    """
+
+    y: tuple[float, ...]
+    z: tuple[tuple[float, ...], ...]
+    weight: tuple[float, ...]
+    kind: str = "polyline"
+
+    def z_array(self) -> np.ndarray:
+        return np.asarray(self.z, dtype=float)
+
+
+@dataclass(frozen=True)
+class Constraints:
+    """Constraints of the schedule NLP (SI; ``INF`` for none).
+
+    Attributes
+    ----------
+    traction_margin : float
+        Minimum net traction in the direction of travel [N]; a spec's fraction
+        of weight is converted to newtons. Ignored when ``enforce_traction`` is
+        False (the testbed, where a carriage drives the wheel).
+    slip_ratio_t, slip_angle_t, slip_ratio_d : Interval
+        Bounds of the trenching wheel's slip ratio [-] and slip angle [rad] and
+        of the driving wheels' slip ratio [-].
+    rate_slip_ratio_t, rate_slip_angle_t, rate_slip_ratio_d : float
+        Rate limits [1/s], [rad/s], [1/s] between consecutive stations.
+    max_sinkage : float
+        Maximum sinkage of any wheel [m].
+    max_torque : float
+        Maximum driving torque magnitude per wheel [N m].
+    """
+
+    traction_margin: float = 0.0
+    enforce_traction: bool = True
+    slip_ratio_t: Interval = Interval(-1.0, 0.95)
+    slip_angle_t: Interval = Interval(-math.pi / 2, math.pi / 2)
+    slip_ratio_d: Interval = Interval(0.0, 0.9)
+    rate_slip_ratio_t: float = INF
+    rate_slip_angle_t: float = INF
+    rate_slip_ratio_d: float = INF
+    max_sinkage: float = INF
+    max_torque: float = INF
+
+
+@dataclass(frozen=True)
+class Weights:
+    """Objective weights: profile mismatch [1/m^2], rate smoothness, wheel energy [1/J]."""
+
+    profile: float = 1.0
+    smoothness: float = 1e-3
+    energy: float = 0.0
+
+
+@dataclass(frozen=True)
+class SolverOptions:
+    """Numerical options of the schedule NLP.
+
+    Attributes
+    ----------
+    model : str
+        Wheel evaluation model used in the NLP ("closed-form" or "reference").
+    sharpness : float
+        Sharpness of the smooth variant used by the NLP (see dynamics.branching).
+    max_iter : int
+        IPOPT iteration limit.
+    tol : float
+        IPOPT tolerance.
+    multistart : int
+        Number of starting points from a coarse (s, beta) grid (1 = warm start only).
+    verify_tol : float
+        Tolerance of the exact-model verification [N for traction, m for sinkage,
+        N m for torque, relative for bounds].
+    print_level : int
+        IPOPT print level.
+    """
+
+    model: str = "closed-form"
+    sharpness: float = 1.0
+    max_iter: int = 500
+    tol: float = 1e-6
+    multistart: int = 4
+    verify_tol: float = 1e-3
+    print_level: int = 0
+
+
+@dataclass(frozen=True)
+class Problem:
+    """One schedule problem: who digs, where, toward which cross-section, under which limits.
+
+    Attributes
+    ----------
+    name : str
+        Spec name (for reports and output folders).
+    soil : Soil
+    rover : Rover
+        Carries the wheel used at all four corners.
+    trenching_wheel : str
+        One of ``WHEEL_POSITIONS``.
+    stations : tuple of float
+        Along-track positions x [m] at which the schedule is defined, increasing.
+    speed : float
+        Forward speed of travel [m/s]; station times are ``x / speed``.
+    target : Target
+    constraints : Constraints
+    weights : Weights
+    sinkage_mode : "load" or "fixed"
+        "load": sinkages follow from the wheel loads (an equality Fz(sinkage) =
+        load per wheel); "fixed": the trenching wheel is held at
+        ``fixed_sinkage`` as on the paper's testbed and carries what it carries.
+    fixed_sinkage : float or None
+        [m], required for ``sinkage_mode == "fixed"``.
+    slip_sinkage : bool
+        Apply the dissertation's slip-sinkage relation (eq. 3.29).
+    solver : SolverOptions
+    description : str
+        The spec's comment on what it shows.
+    """
+
+    name: str
+    soil: Soil
+    rover: Rover
+    trenching_wheel: str
+    stations: tuple[float, ...]
+    speed: float
+    target: Target
+    constraints: Constraints = field(default_factory=Constraints)
+    weights: Weights = field(default_factory=Weights)
+    sinkage_mode: Literal["load", "fixed"] = "load"
+    fixed_sinkage: float | None = None
+    slip_sinkage: bool = False
+    solver: SolverOptions = field(default_factory=SolverOptions)
+    description: str = ""
+
+    def __post_init__(self) -> None:
+        if self.trenching_wheel not in WHEEL_POSITIONS:
+            raise ValueError(f"trenching_wheel = {self.trenching_wheel!r}: allowed {', '.join(WHEEL_POSITIONS)}")
+        if self.sinkage_mode == "fixed" and self.fixed_sinkage is None:
+            raise ValueError("fixed_sinkage is required when sinkage_mode is 'fixed'")
+        if len(self.target.z) != len(self.stations):
+            raise ValueError("target.z needs one profile per station")
+
+    @property
+    def n_stations(self) -> int:
+        return len(self.stations)
+
+    @property
+    def x(self) -> np.ndarray:
+        """Station positions [m]."""
+        return np.asarray(self.stations, dtype=float)
+
+    @property
+    def t(self) -> np.ndarray:
+        """Station times [s]."""
+        return self.x / self.speed
+
+    def to_dict(self) -> dict:
+        """Plain-data form (JSON-able apart from infinities)."""
+        return asdict(self)
