@@ -1,0 +1,27 @@
+"""Atomic output: nothing is half-written and no temporary file is left behind."""
+
+import json
+
+import pytest
+
+from planner.io import atomic_write, atomic_write_json
+
+
+def test_write_then_rename(tmp_path):
+    p = atomic_write_json(tmp_path / "sub" / "r.json", {"a": 1})
+    assert json.loads(p.read_text()) == {"a": 1}
+    assert [f.name for f in p.parent.iterdir()] == ["r.json"]
+
+
+def test_failure_keeps_old_file_and_leaves_no_temp(tmp_path):
+    p = tmp_path / "r.json"
+    p.write_text("old")
+
+    def boom(f):
+        f.write("partial")
+        raise RuntimeError("disk full")
+
+    with pytest.raises(RuntimeError):
+        atomic_write(p, boom)
+    assert p.read_text() == "old"
+    assert [f.name for f in tmp_path.iterdir()] == ["r.json"]
