@@ -1,0 +1,212 @@
+"""The result of a schedule solve: status, solver statistics, exact-model verification, stations.
+
+:class:`Result` is plain data. ``to_dict()`` gives the JSON-able form written
+to ``result.json`` (infinities and NaNs become ``null``); ``from_dict()`` reads
+it back (round trip). Every per-station number is the EXACT-model value from
+:mod:`planner.verify`, not the smooth model the NLP optimised.
+
+Units: SI (m, N, N m, s); slip angles in the station rows are degrees
+(``beta_t_deg``), as the key says.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field, fields
+from typing import Any
+
+import numpy as np
+
+STATUSES = ("success", "infeasible", "not-converged", "verification-failed")
+
+#: Constraint groups checked by the verifier (and named in messages).
+CONSTRAINT_GROUPS = ("traction", "bounds", "rates", "sinkage", "torque", "load-balance", "lateral")
+
+
+@dataclass
+class WarmStart:
+    """Primal and dual starting point for the next solve of the same problem structure.
+
+    Attributes
+    ----------
+    x, lam_x, lam_g : list of float
+        IPOPT's primal solution and bound / constraint multipliers.
+    structure : str
+        Key of the NLP structure they belong to; a warm start from another
+        structure is ignored by :class:`planner.schedule.ScheduleSolver`.
+    """
+
+    x: list[float]
+    lam_x: list[float] | None = None
+    lam_g: list[float] | None = None
+    structure: str = ""
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "WarmStart":
+        return cls(**d)
+
+
+@dataclass
+class SolverStats:
+    """IPOPT statistics of the best run (``wall_time`` [s] covers all multistart runs)."""
+
+    iterations: int = 0
+    return_status: str = ""
+    wall_time: float = 0.0
+    objective: float = math.nan
+    multistart_runs: int = 0
+
+
+@dataclass
+class Verification:
+    """Exact-model check: worst violation per constraint group (0 = satisfied).
+
+    Units per group: traction, lateral, load-balance [N]; sinkage [m]; torque
+    [N m]; bounds and rates [relative to the bound's span / the rate limit].
+    """
+
+    tolerance: float = 0.0
+    worst_violation: float = 0.0
+    worst_group: str = ""
+    groups: dict[str, float] = field(default_factory=dict)
+
+
+@dataclass
+class Station:
+    """One station of the schedule with its exact-model outcome.
+
+    x [m], t [s], s_t [-], beta_t_deg [deg], s_d [-], sinkage (trenching wheel)
+    [m], depth (trench, positive down) [m], shape, traction_margin (net traction
+    minus the required margin) [N], torque (largest |torque| of the four
+    wheels) [N m], profile_error (weighted RMS of achieved - target) [m],
+    rocker_moment (nose-down, trenching rocker) [N m], sinkage_driving
+    (deepest driving wheel) [m], net_traction [N], lateral_margin [N].
+    """
+
+    x: float
+    t: float
+    s_t: float
+    beta_t_deg: float
+    s_d: float
+    sinkage: float
+    depth: float
+    shape: str
+    traction_margin: float
+    torque: float
+    profile_error: float
+    rocker_moment: float
+    sinkage_driving: float
+    net_traction: float = math.nan
+    lateral_margin: float = math.nan
+
+
+@dataclass
+class Profiles:
+    """Lateral grid y [m] and target / achieved heights z[station][j] [m] (exact model)."""
+
+    y: list[float]
+    target: list[list[float]]
+    achieved: list[list[float]]
+
+
+@dataclass
+class Result:
+    """Outcome of :func:`planner.schedule.solve` (see module doc)."""
+
+    name: str
+    status: str
+    message: str
+    solver: SolverStats
+    verification: Verification
+    soil: dict
+    wheel: dict
+    rover: dict
+    trenching_wheel: str
+    stations: list[Station]
+    profiles: Profiles
+    problem: dict | None = None
+    warm_start: WarmStart | None = None
+
+    def __post_init__(self) -> None:
+        if self.status not in STATUSES:
+            raise ValueError(f"status = {self.status!r}: allowed {', '.join(STATUSES)}")
+
+    @property
+    def success(self) -> bool:
+        return self.status == "success"
+
+    def column(self, key: str) -> np.ndarray:
+        """One station field as an array (e.g. ``result.column("s_t")``)."""
+        return np.array([getattr(s, key) for s in self.stations])
+
+    def to_dict(self, *, include_warm_start: bool = False) -> dict:
+        """JSON-able dict (infinities and NaNs as None)."""
+        d: dict[str, Any] = {
+            "name": self.name,
+            "status": self.status,
+            "success": self.success,
+            "message": self.message,
+            "solver": asdict(self.solver),
+            "verification": asdict(self.verification),
+            "soil": dict(self.soil),
+            "wheel": dict(self.wheel),
+            "rover": dict(self.rover),
+            "trenching_wheel": self.trenching_wheel,
+            "stations": [asdict(s) for s in self.stations],
+            "profiles": asdict(self.profiles),
+        }
+        if self.problem is not None:
+            d["problem"] = self.problem
+        if include_warm_start and self.warm_start is not None:
+            d["warm_start"] = self.warm_start.to_dict()
+        return _jsonable(d)
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "Result":
+        """Inverse of :meth:`to_dict` (None in numeric station fields reads back as NaN)."""
+        ws = d.get("warm_start")
+        return cls(
+            name=d["name"],
+            status=d["status"],
+            message=d["message"],
+            solver=SolverStats(**_numbers(d["solver"], SolverStats)),
+            verification=Verification(**_numbers(d["verification"], Verification)),
+            soil=d["soil"],
+            wheel=d["wheel"],
+            rover=d["rover"],
+            trenching_wheel=d["trenching_wheel"],
+            stations=[Station(**_numbers(s, Station)) for s in d["stations"]],
+            profiles=Profiles(**d["profiles"]),
+            problem=d.get("problem"),
+            warm_start=WarmStart.from_dict(ws) if ws else None,
+        )
+
+
+def _numbers(d: dict, cls) -> dict:
+    floats = {f.name for f in fields(cls) if f.type in ("float", float)}
+    return {k: (math.nan if v is None and k in floats else v) for k, v in d.items()}
+
+
+def _jsonable(obj):
+    """Recursively convert numpy scalars / arrays and tuples; inf and NaN become None."""
+    if isinstance(obj, dict):
+        return {str(k): _jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_jsonable(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return _jsonable(obj.tolist())
+    if isinstance(obj, (np.floating, float)):
+        v = float(obj)
+        return v if math.isfinite(v) else None
+    if isinstance(obj, np.integer):
+        return int(obj)
+    if isinstance(obj, np.bool_):
+        return bool(obj)
+    return obj
+
+
+__all__ = ["STATUSES", "CONSTRAINT_GROUPS", "WarmStart", "SolverStats", "Verification", "Station",
+           "Profiles", "Result"]
