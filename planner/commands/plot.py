@@ -1,0 +1,34 @@
+"""``trenchplan plot DIR/result.json [--out DIR] [--stations I,J,...]``: redraw the PNGs of a result."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+
+def _indices(text: str) -> list[int]:
+    from planner.cli import UsageError
+
+    try:
+        return [int(v) for v in text.split(",") if v.strip()]
+    except ValueError:
+        raise UsageError(f"--stations = {text!r}: expected comma-separated station indices, e.g. 0,10,20") from None
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("result", help="result.json written by trenchplan solve")
+    p.add_argument("--out", metavar="DIR", help="output folder (default: the folder of result.json)")
+    p.add_argument("--stations", type=str, default=None,
+                   help="station indices for the cross-section figure (default: 4 spread along the trench)")
+
+
+def run(args: argparse.Namespace) -> int:
+    from planner.output import read_result
+    from planner.plots import write_plots
+
+    stations = _indices(args.stations) if args.stations else None
+    result = read_result(args.result)
+    out = Path(args.out) if args.out else Path(args.result).parent
+    paths = write_plots(result, out, stations=stations)
+    print(f"wrote {', '.join(str(p) for p in paths.values())}")
+    return 0

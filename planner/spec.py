@@ -1,0 +1,716 @@
+"""YAML problem specs: validated with pydantic, converted to a :class:`planner.problem.Problem`.
+
+A spec is SI throughout; angles are in degrees in fields named ``*_deg`` and
+become radians in the Problem. Unknown keys, wrong types and out-of-range
+values are rejected with the YAML path and a one-line reason, e.g.::
+
+    problems/x.yaml: constraints.slip_angle_t_deg[1] = 120: allowed [-90, 90] deg
+
+Soil, wheel and rover are preset names from :mod:`dynamics.presets`, explicit
+values, or a preset with overrides::
+
+    soil: lunar                                  # a preset
+    soil: {preset: lunar, cohesion: 500}         # a preset with an override
+    rover: {preset: k10-mini, wheel: {preset: k10-mini, width: 0.06}}
+
+Range checks of physical parameters are the ones of :mod:`dynamics.params`
+(one source of truth); their :class:`dynamics.errors.ParameterError` is
+re-raised as :class:`SpecError` with the YAML path. See docs/planner_usage.md
+for every key.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from pathlib import Path
+from typing import Annotated, Any, Literal, Union
+
+import numpy as np
+import yaml
+from pydantic import (AfterValidator, BaseModel, BeforeValidator, ConfigDict, Discriminator, PrivateAttr, Strict,
+                      ValidationError, field_validator, model_validator)
+from pydantic_core import PydanticCustomError
+
+from dynamics import presets
+from dynamics.errors import ParameterError
+from dynamics.params import DEG, Rover, Soil, Wheel
+from planner import targets as tg
+from planner.problem import (INF, WHEEL_POSITIONS, Constraints, Interval, Problem, SolverOptions, Target,
+                             Weights)
+
+
+class SpecError(ValueError):
+    """An invalid spec file: one line naming the file, the YAML path and the allowed values.
+
+    ``planner.cli`` prints it and exits with status 2 (``is_input_error``).
+    """
+
+    is_input_error = True
+
+    def __init__(self, message: str, path: str = ""):
+        super().__init__(message)
+        self.path = path
+
+
+# ---------------------------------------------------------------- value types
+
+def _fmt(x: float) -> str:
+    return "inf" if x == math.inf else "-inf" if x == -math.inf else f"{x:g}"
+
+
+def _ranged(lo: float = -math.inf, hi: float = math.inf, *, lo_open: bool = False, hi_open: bool = False,
+            unit: str = ""):
+    """A strict float (ints accepted) in [lo, hi] (brackets per openness); message 'allowed [lo, hi] unit'."""
+    allowed = ("(" if lo_open or lo == -math.inf else "[") + f"{_fmt(lo)}, {_fmt(hi)}" + \
+              (")" if hi_open or hi == math.inf else "]") + (f" {unit}" if unit else "")
+
+    def check(v: float) -> float:
+        bad = not math.isfinite(v) or v < lo or v > hi or (lo_open and v == lo) or (hi_open and v == hi)
+        if bad:
+            raise PydanticCustomError("range", "allowed {allowed}", {"allowed": allowed})
+        return float(v)
+
+    return Annotated[float, Strict(), AfterValidator(check)]
+
+
+def _ranged_int(lo: int, hi: int):
+    def check(v: int) -> int:
+        if not lo <= v <= hi:
+            raise PydanticCustomError("range", "allowed integers in [{lo}, {hi}]", {"lo": lo, "hi": hi})
+        return v
+
+    return Annotated[int, Strict(), AfterValidator(check)]
+
+
+Real = _ranged()
+Positive = _ranged(0.0, lo_open=True)
+NonNegative = _ranged(0.0)
+Length = _ranged(0.0, 100.0, lo_open=True, unit="m")
+SlipRatio = _ranged(-1.0, 1.0, hi_open=True)
+SlipAngleDeg = _ranged(-90.0, 90.0, unit="deg")
+Fraction = _ranged(0.0, 1.0)
+
+
+def _preset_name(v: Any) -> Any:
+    """Let ``soil: lunar`` stand for ``soil: {preset: lunar}``."""
+    return {"preset": v} if isinstance(v, str) else v
+
+
+class _Model(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+def _pair_ordered(v: tuple[float, float]) -> tuple[float, float]:
+    if v[0] > v[1]:
+        raise PydanticCustomError("order", "lower bound above upper bound")
+    return v
+
+
+# ---------------------------------------------------------------- physical parameters
+
+class SoilSpec(_Model):
+    """Soil: a preset name, explicit :class:`dynamics.params.Soil` fields, or a preset with overrides."""
+
+    preset: str | None = None
+    friction_angle_deg: Real | None = None
+    cohesion: Real | None = None
+    sinkage_exponent: Real | None = None
+    k_c: Real | None = None
+    k_phi: Real | None = None
+    shear_modulus_x: Real | None = None
+    shear_modulus_y: Real | None = None
+    weight_density: Real | None = None
+    c1: Real | None = None
+    c2: Real | None = None
+    rebound_ratio: Real | None = None
+    slip_sinkage: Real | None = None
+    name: str | None = None
+
+    def overrides(self) -> dict[str, float]:
+        """Soil dataclass fields (SI, radians) set in the spec."""
+        out = {k: v for k, v in self.model_dump(exclude={"preset", "friction_angle_deg"}).items()
+               if v is not None}
+        if self.friction_angle_deg is not None:
+            out["friction_angle"] = self.friction_angle_deg * DEG
+        return out
+
+    def build(self) -> Soil:
+        changes = self.overrides()
+        if self.preset is None:
+            required = ("friction_angle", "cohesion", "sinkage_exponent", "k_c", "k_phi",
+                        "shear_modulus_x", "shear_modulus_y")
+            missing = [k + ("_deg" if k == "friction_angle" else "") for k in required if k not in changes]
+            if missing:
+                raise _Missing("soil", missing)
+            return Soil(**changes)
+        base = _preset("soil", presets.soil, self.preset)
+        if not changes:
+            return base
+        changed = ", ".join(sorted(changes))
+        return base.replace(source=f"{base.source}; overridden in spec: {changed}", **changes)
+
+
+class WheelSpec(_Model):
+    """Wheel: a preset name, explicit :class:`dynamics.params.Wheel` fields, or a preset with overrides."""
+
+    preset: str | None = None
+    radius: Real | None = None
+    width: Real | None = None
+    grouser_height: Real | None = None
+    grouser_tip_ratio: Real | None = None
+    grouser_fill: Real | None = None
+    name: str | None = None
+
+    def build(self, path: str, base: Wheel | None = None) -> Wheel:
+        """The Wheel; without a preset, overrides apply to ``base`` (the rover preset's wheel) if given."""
+        changes = {k: v for k, v in self.model_dump(exclude={"preset"}).items() if v is not None}
+        if self.preset is None and base is not None:
+            return base.replace(**changes) if changes else base
+        if self.preset is None:
+            missing = [k for k in ("radius", "width") if k not in changes]
+            if missing:
+                raise _Missing(path, missing)
+            return Wheel(**changes)
+        base = _preset(path, presets.wheel, self.preset)
+        return base.replace(**changes) if changes else base
+
+
+class RoverSpec(_Model):
+    """Rover: a preset name, explicit :class:`dynamics.params.Rover` fields, or a preset with overrides."""
+
+    preset: str | None = None
+    mass: Real | None = None
+    wheelbase: Real | None = None
+    track: Real | None = None
+    cg_x: Real | None = None
+    pivot_x: Real | None = None
+    pivot_height: Real | None = None
+    gravity: Real | None = None
+    wheel: Annotated[WheelSpec, BeforeValidator(_preset_name)] | None = None
+    name: str | None = None
+
+    def build(self) -> Rover:
+        changes = {k: v for k, v in self.model_dump(exclude={"preset", "wheel"}).items() if v is not None}
+        if self.preset is None:
+            missing = [k for k in ("mass", "wheelbase", "track", "wheel") if k not in changes and
+                       not (k == "wheel" and self.wheel is not None)]
+            if missing:
+                raise _Missing("rover", missing)
+            return Rover(wheel=self.wheel.build("rover.wheel"), **changes)
+        base = _preset("rover", presets.rover, self.preset)
+        if self.wheel is not None:
+            changes["wheel"] = self.wheel.build("rover.wheel", base.wheel)
+        return base.replace(**changes) if changes else base
+
+
+class _Missing(Exception):
+    def __init__(self, path: str, keys: list[str]):
+        super().__init__(f"{path}: missing {', '.join(keys)} (needed without a preset)")
+        self.path = path
+
+
+class _BadPreset(Exception):
+    def __init__(self, path: str, message: str):
+        super().__init__(message)
+        self.path = path
+
+
+def _preset(path: str, getter, name: str):
+    try:
+        return getter(name)
+    except presets.UnknownPreset as exc:
+        allowed = str(exc).split("allowed", 1)[-1].strip()
+        raise _BadPreset(f"{path}.preset", f"{path}.preset = '{name}': unknown preset, allowed {allowed}")
+
+
+# ---------------------------------------------------------------- trench, target
+
+class TrenchSpec(_Model):
+    """Along-track layout: ``length`` [m], ``stations`` (count) or ``spacing`` [m], ``speed`` [m/s]."""
+
+    length: Length
+    stations: _ranged_int(2, 5000) | None = None
+    spacing: Positive | None = None
+    speed: _ranged(0.0, 10.0, lo_open=True, unit="m/s")
+    start: _ranged(-1e3, 1e3, unit="m") = 0.0
+
+    @model_validator(mode="after")
+    def _one_layout(self):
+        if (self.stations is None) == (self.spacing is None):
+            raise PydanticCustomError("layout", "give exactly one of stations (a count) or spacing [m]")
+        if self.spacing is not None and self.spacing > self.length:
+            raise PydanticCustomError("layout", "spacing must not exceed length")
+        return self
+
+    def positions(self) -> np.ndarray:
+        """Station positions x [m], first at ``start``, last at ``start + length``."""
+        if self.stations is not None:
+            return self.start + np.linspace(0.0, self.length, self.stations)
+        n = int(math.floor(self.length / self.spacing + 1e-9))
+        x = self.start + self.spacing * np.arange(n + 1)
+        if x[-1] < self.start + self.length - 1e-9:  # keep the trench's end as a station
+            x = np.append(x, self.start + self.length)
+        return x
+
+
+class GridSpec(_Model):
+    """Lateral grid of the target: ``half_width`` [m] (default from the wheel) and ``points``."""
+
+    half_width: _ranged(0.0, 2.0, lo_open=True, unit="m") | None = None
+    points: _ranged_int(3, 2001) = tg.DEFAULT_GRID_POINTS
+
+
+Depth = _ranged(0.0, 1.0, lo_open=True, unit="m")
+Width = _ranged(0.0, 2.0, lo_open=True, unit="m")
+Offset = _ranged(-1.0, 1.0, unit="m")
+
+
+class _TargetBase(_Model):
+    grid: GridSpec = GridSpec()
+
+    def y(self, wheel: Wheel) -> np.ndarray:
+        return tg.lateral_grid(wheel, self.grid.half_width, self.grid.points)
+
+
+def _bottom_below_top(m):
+    if m.bottom_width >= m.width:
+        raise PydanticCustomError("shape", "bottom_width must be below width (the width at the surface)")
+    return m
+
+
+class DepthWidthTarget(_TargetBase):
+    """Trapezoid ``depth`` [m] deep, ``width`` [m] at the surface, flat ``bottom_width`` [m] (0 = pointed)."""
+
+    kind: Literal["depth-width"]
+    depth: Depth
+    width: Width
+    bottom_width: _ranged(0.0, 2.0, unit="m") = 0.0
+    center_y: Offset = 0.0
+    outside_weight: NonNegative = 0.0
+
+    _check = model_validator(mode="after")(_bottom_below_top)
+
+    def build(self, y, x) -> Target:
+        return tg.depth_width_target(y, x, depth=self.depth, width=self.width, bottom_width=self.bottom_width,
+                                     center_y=self.center_y, outside_weight=self.outside_weight)
+
+
+class PolylineTarget(_TargetBase):
+    """Piecewise-linear profile through ``points`` [[y, z], ...] [m], y increasing, z up."""
+
+    kind: Literal["polyline"]
+    points: list[tuple[_ranged(-2.0, 2.0, unit="m"), _ranged(-1.0, 1.0, unit="m")]]
+    outside_weight: NonNegative = 0.0
+
+    @field_validator("points")
+    @classmethod
+    def _increasing(cls, pts):
+        if len(pts) < 2:
+            raise PydanticCustomError("points", "need at least 2 points [y, z]")
+        if any(b[0] <= a[0] for a, b in zip(pts, pts[1:])):
+            raise PydanticCustomError("points", "y must increase strictly from point to point")
+        return pts
+
+    def build(self, y, x) -> Target:
+        return tg.polyline_target(y, x, self.points, outside_weight=self.outside_weight)
+
+
+class OneSideTarget(_TargetBase):
+    """Cable trench: trapezoid as depth-width, all displaced soil on ``pile_side`` (left or right)."""
+
+    kind: Literal["one-side"]
+    depth: Depth
+    width: Width
+    pile_side: Literal["left", "right"]
+    bottom_width: _ranged(0.0, 2.0, unit="m") = 0.0
+    center_y: Offset = 0.0
+    clean_weight: NonNegative = 1.0
+
+    _check = model_validator(mode="after")(_bottom_below_top)
+
+    def build(self, y, x) -> Target:
+        return tg.one_side_target(y, x, depth=self.depth, width=self.width, pile_side=self.pile_side,
+                                  bottom_width=self.bottom_width, center_y=self.center_y,
+                                  clean_weight=self.clean_weight)
+
+
+class RampTarget(_TargetBase):
+    """Depth varying linearly along the trench from ``depth_start`` (at ``x_start``) to ``depth_end`` (at ``x_end``)."""
+
+    kind: Literal["ramp"]
+    depth_start: Depth
+    depth_end: Depth
+    width: Width
+    bottom_width: _ranged(0.0, 2.0, unit="m") = 0.0
+    center_y: Offset = 0.0
+    x_start: _ranged(-1e3, 1e3, unit="m") | None = None
+    x_end: _ranged(-1e3, 1e3, unit="m") | None = None
+    outside_weight: NonNegative = 0.0
+
+    _check = model_validator(mode="after")(_bottom_below_top)
+
+    @model_validator(mode="after")
+    def _ordered(self):
+        if self.x_start is not None and self.x_end is not None and self.x_end <= self.x_start:
+            raise PydanticCustomError("order", "x_end must be beyond x_start")
+        return self
+
+    def build(self, y, x) -> Target:
+        return tg.ramp_target(y, x, depth_start=self.depth_start, depth_end=self.depth_end, width=self.width,
+                              bottom_width=self.bottom_width, center_y=self.center_y, x_start=self.x_start,
+                              x_end=self.x_end, outside_weight=self.outside_weight)
+
+
+TARGET_KINDS = {"depth-width": DepthWidthTarget, "polyline": PolylineTarget, "one-side": OneSideTarget,
+                "ramp": RampTarget}
+TargetSpec = Annotated[Union[DepthWidthTarget, PolylineTarget, OneSideTarget, RampTarget],
+                       Discriminator("kind")]
+
+
+# ---------------------------------------------------------------- constraints, objective, options
+
+class ConstraintsSpec(_Model):
+    """Constraints; rates are per second of travel, ``null`` means none."""
+
+    enforce_traction: Annotated[bool, Strict()] = True
+    traction_margin: _ranged(-1e4, 1e4, unit="N") | None = None
+    traction_margin_fraction: _ranged(-1.0, 1.0) | None = None
+    slip_ratio_t: tuple[SlipRatio, SlipRatio] = (-1.0, 0.95)
+    slip_angle_t_deg: tuple[SlipAngleDeg, SlipAngleDeg] = (-90.0, 90.0)
+    slip_ratio_d: tuple[SlipRatio, SlipRatio] = (0.0, 0.9)
+    rate_slip_ratio_t: _ranged(0.0, lo_open=True, unit="1/s") | None = None
+    rate_slip_angle_t_deg: _ranged(0.0, lo_open=True, unit="deg/s") | None = None
+    rate_slip_ratio_d: _ranged(0.0, lo_open=True, unit="1/s") | None = None
+    max_sinkage: _ranged(0.0, 2.0, lo_open=True, unit="m") | None = None
+    max_torque: _ranged(0.0, lo_open=True, unit="N m") | None = None
+
+    _order = field_validator("slip_ratio_t", "slip_angle_t_deg", "slip_ratio_d")(_pair_ordered)
+
+    @model_validator(mode="after")
+    def _one_margin(self):
+        if self.traction_margin is not None and self.traction_margin_fraction is not None:
+            raise PydanticCustomError("margin", "give traction_margin [N] or traction_margin_fraction, not both")
+        return self
+
+    def build(self, rover: Rover) -> Constraints:
+        margin = self.traction_margin or 0.0
+        if self.traction_margin_fraction is not None:
+            margin = self.traction_margin_fraction * rover.weight
+
+        def opt(v, scale=1.0):
+            return INF if v is None else v * scale
+
+        return Constraints(
+            traction_margin=margin,
+            enforce_traction=self.enforce_traction,
+            slip_ratio_t=Interval(*self.slip_ratio_t),
+            slip_angle_t=Interval(self.slip_angle_t_deg[0] * DEG, self.slip_angle_t_deg[1] * DEG),
+            slip_ratio_d=Interval(*self.slip_ratio_d),
+            rate_slip_ratio_t=opt(self.rate_slip_ratio_t),
+            rate_slip_angle_t=opt(self.rate_slip_angle_t_deg, DEG),
+            rate_slip_ratio_d=opt(self.rate_slip_ratio_d),
+            max_sinkage=opt(self.max_sinkage),
+            max_torque=opt(self.max_torque),
+        )
+
+
+class ObjectiveSpec(_Model):
+    """Objective weights: profile match [1/m^2], smoothness of the rates, energy [1/J]."""
+
+    profile: NonNegative = Weights.profile
+    smoothness: NonNegative = Weights.smoothness
+    energy: NonNegative = Weights.energy
+
+    def build(self) -> Weights:
+        return Weights(profile=self.profile, smoothness=self.smoothness, energy=self.energy)
+
+
+class SinkageSpec(_Model):
+    """``mode: load`` (sinkages from the wheel loads) or ``mode: fixed`` with ``value`` [m] (the testbed)."""
+
+    mode: Literal["load", "fixed"] = "load"
+    value: _ranged(0.0, 1.0, lo_open=True, unit="m") | None = None
+    slip_sinkage: Annotated[bool, Strict()] = False
+
+    @model_validator(mode="after")
+    def _value_iff_fixed(self):
+        if self.mode == "fixed" and self.value is None:
+            raise PydanticCustomError("sinkage", "mode fixed needs a value [m]")
+        if self.mode == "load" and self.value is not None:
+            raise PydanticCustomError("sinkage", "value is only used with mode fixed")
+        return self
+
+
+_SO = SolverOptions()
+
+
+class SolverSpec(_Model):
+    """Numerical options, see :class:`planner.problem.SolverOptions`."""
+
+    model: Literal["closed-form", "reference"] = _SO.model
+    sharpness: Positive = _SO.sharpness
+    max_iter: _ranged_int(1, 100000) = _SO.max_iter
+    tol: _ranged(0.0, 1.0, lo_open=True, hi_open=True) = _SO.tol
+    multistart: _ranged_int(1, 1000) = _SO.multistart
+    verify_tol: Positive = _SO.verify_tol
+    print_level: _ranged_int(0, 12) = _SO.print_level
+
+    def build(self) -> SolverOptions:
+        return SolverOptions(**self.model_dump())
+
+
+# ---------------------------------------------------------------- the spec
+
+class Spec(_Model):
+    """A validated problem spec. Build with :func:`load_spec`; convert with :meth:`to_problem`."""
+
+    name: str | None = None
+    description: str | None = None
+    soil: Annotated[SoilSpec, BeforeValidator(_preset_name)]
+    rover: Annotated[RoverSpec, BeforeValidator(_preset_name)]
+    trenching_wheel: Literal["front-left", "front-right", "rear-left", "rear-right"]
+    trench: TrenchSpec
+    target: TargetSpec
+    constraints: ConstraintsSpec = ConstraintsSpec()
+    objective: ObjectiveSpec = ObjectiveSpec()
+    sinkage: SinkageSpec = SinkageSpec()
+    solver: SolverSpec = SolverSpec()
+
+    _source: str = PrivateAttr(default="<spec>")
+    _comment: str = PrivateAttr(default="")
+
+    @property
+    def source(self) -> str:
+        return self._source
+
+    def to_problem(self) -> Problem:
+        """The typed :class:`Problem` (SI, radians). Raises :class:`SpecError` with the YAML path."""
+        try:
+            soil = self.soil.build()
+            rover = self.rover.build()
+        except ParameterError as exc:
+            raise self._parameter_error(exc) from None
+        except (_Missing, _BadPreset) as exc:
+            raise SpecError(f"{self._source}: {exc}", exc.path) from None
+        wheel = rover.wheel
+        if self.sinkage.mode == "fixed" and not self.sinkage.value < wheel.diameter:
+            raise self._error("sinkage.value", self.sinkage.value,
+                              f"allowed (0, {wheel.diameter:g}) m (below the wheel diameter)")
+        x = self.trench.positions()
+        y = self.target.y(wheel)
+        try:
+            target = self.target.build(y, x)
+        except ValueError as exc:
+            raise SpecError(f"{self._source}: target: {exc}", "target") from None
+        name = self.name or Path(self._source).stem
+        return Problem(
+            name=name,
+            soil=soil,
+            rover=rover,
+            trenching_wheel=self.trenching_wheel,
+            stations=tuple(float(v) for v in x),
+            speed=self.trench.speed,
+            target=target,
+            constraints=self.constraints.build(rover),
+            weights=self.objective.build(),
+            sinkage_mode=self.sinkage.mode,
+            fixed_sinkage=self.sinkage.value,
+            slip_sinkage=self.sinkage.slip_sinkage,
+            solver=self.solver.build(),
+            description=(self.description or self._comment).strip(),
+        )
+
+    def _error(self, path: str, value, reason: str) -> SpecError:
+        return SpecError(f"{self._source}: {path} = {_show(value)}: {reason}", path)
+
+    def _parameter_error(self, exc: ParameterError) -> SpecError:
+        """Map a dynamics field name (``soil.lunar.cohesion``, ``wheel.radius``) to its YAML path."""
+        parts = exc.field.split(".")
+        attr = parts[-1]
+        if parts[0] == "soil":
+            path = "soil." + (attr + "_deg" if attr == "friction_angle" else attr)
+        elif parts[0] == "wheel":
+            path = "rover.wheel." + attr
+        else:
+            path = exc.field
+        return self._error(path, exc.value, f"allowed {exc.allowed}")
+
+
+# ---------------------------------------------------------------- loading
+
+class _Loader(yaml.SafeLoader):
+    """SafeLoader that reads YAML 1.2 floats such as ``1e-3`` (YAML 1.1 reads them as strings)."""
+
+
+_Loader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)$|^[-+]?(?:\d+\.\d*|\.\d+)$|"
+               r"^[-+]?\.(?:inf|Inf|INF)$|^\.(?:nan|NaN|NAN)$", re.X),
+    list("-+0123456789."),
+)
+
+
+def _show(v: Any) -> str:
+    if isinstance(v, float):
+        return f"{v:g}"
+    if isinstance(v, str):
+        return repr(v)
+    if isinstance(v, dict):
+        return "{...}"
+    return str(v)
+
+
+def _loc(loc: tuple) -> str:
+    out = ""
+    for part in loc:
+        out += f"[{part}]" if isinstance(part, int) else (("." if out else "") + str(part))
+    return out
+
+
+def _strip_tags(loc: tuple) -> tuple:
+    """Drop the discriminator tag pydantic inserts after ``target`` (``target.ramp.width`` -> ``target.width``)."""
+    out = []
+    for i, part in enumerate(loc):
+        if i > 0 and loc[i - 1] == "target" and part in TARGET_KINDS:
+            continue
+        if isinstance(part, str) and part.startswith("function-"):  # BeforeValidator wrappers
+            continue
+        out.append(part)
+    return tuple(out)
+
+
+def _unwrap(t):
+    """Strip Optional[...] and Annotated[...] from a field annotation."""
+    import types
+    import typing
+
+    while True:
+        origin = typing.get_origin(t)
+        if origin is Annotated:
+            inner = typing.get_args(t)[0]
+            if typing.get_origin(inner) is Union and all(
+                    isinstance(a, type) and issubclass(a, _TargetBase) for a in typing.get_args(inner)):
+                return TargetSpec
+            t = inner
+        elif origin in (Union, types.UnionType):
+            if all(isinstance(a, type) and issubclass(a, _TargetBase) for a in typing.get_args(t)):
+                return TargetSpec
+            args = [a for a in typing.get_args(t) if a is not type(None)]
+            if len(args) != 1:
+                return t
+            t = args[0]
+        else:
+            return t
+
+
+def _model_at(loc: tuple):
+    """The pydantic model class at ``loc`` (pydantic's loc, tags included), for listing allowed keys."""
+    model: Any = Spec
+    for part in loc:
+        if model is TargetSpec:
+            model = TARGET_KINDS.get(part)
+            continue
+        if not (isinstance(model, type) and issubclass(model, BaseModel)) or part not in model.model_fields:
+            return None
+        model = _unwrap(model.model_fields[part].annotation)
+    return model if isinstance(model, type) and issubclass(model, BaseModel) else None
+
+
+_TYPE_REASONS = {
+    "float_type": "expected a number", "float_parsing": "expected a number",
+    "int_type": "expected an integer", "int_parsing": "expected an integer", "int_from_float": "expected an integer",
+    "bool_type": "expected true or false", "bool_parsing": "expected true or false",
+    "string_type": "expected a string", "tuple_type": "expected a list [lo, hi]",
+    "list_type": "expected a list", "model_type": "expected a mapping", "dict_type": "expected a mapping",
+    "model_attributes_type": "expected a mapping", "missing": "required key is missing",
+    "finite_number": "expected a finite number",
+}
+
+
+def _reason(err: dict) -> str:
+    typ = err["type"]
+    if typ == "extra_forbidden":
+        model = _model_at(err["loc"][:-1])
+        keys = ", ".join(model.model_fields) if model is not None else ""
+        return "unknown key" + (f"; allowed: {keys}" if keys else "")
+    if typ == "literal_error":
+        return "allowed " + err.get("ctx", {}).get("expected", "").replace("'", "")
+    if typ in ("union_tag_invalid", "union_tag_not_found"):
+        return "kind must be one of " + ", ".join(TARGET_KINDS)
+    if typ in ("too_short", "too_long"):
+        return err["msg"].lower()
+    return _TYPE_REASONS.get(typ, err["msg"])
+
+
+def _format(err: dict, source: str) -> str:
+    loc = _strip_tags(err["loc"])
+    where = _loc(loc) or "<top level>"
+    if err["type"] in ("missing", "union_tag_not_found"):
+        return f"{source}: {where}{'.kind' if err['type'] == 'union_tag_not_found' else ''}: {_reason(err)}"
+    if isinstance(err.get("input"), dict):  # a model-level rule: the path says enough
+        return f"{source}: {where}: {_reason(err)}"
+    return f"{source}: {where} = {_show(err.get('input'))}: {_reason(err)}"
+
+
+def _leading_comment(text: str) -> str:
+    """The comment block at the top of a spec (what it shows), without the ``#`` marks."""
+    lines = []
+    for line in text.splitlines():
+        s = line.strip()
+        if s.startswith("#"):
+            lines.append(s.lstrip("#").strip())
+        elif s or lines:
+            break
+    return " ".join(lines).strip()
+
+
+def parse_spec(data: Any, source: str = "<spec>", comment: str = "") -> Spec:
+    """Validate plain data (as loaded from YAML) into a :class:`Spec`; raises :class:`SpecError`."""
+    if data is None:
+        raise SpecError(f"{source}: empty spec")
+    if not isinstance(data, dict):
+        raise SpecError(f"{source}: expected a mapping of keys at the top level, got {type(data).__name__}")
+    try:
+        spec = Spec.model_validate(data)
+    except ValidationError as exc:
+        errors = exc.errors()
+        more = f" (and {len(errors) - 1} more)" if len(errors) > 1 else ""
+        first = errors[0]
+        raise SpecError(_format(first, source) + more, _loc(_strip_tags(first["loc"]))) from None
+    spec._source = source
+    spec._comment = comment
+    return spec
+
+
+def load_spec_text(text: str, source: str = "<spec>") -> Spec:
+    """Parse and validate YAML text."""
+    try:
+        data = yaml.load(text, Loader=_Loader)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" line {mark.line + 1}" if mark is not None else ""
+        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+        raise SpecError(f"{source}:{where} invalid YAML: {problem}") from None
+    return parse_spec(data, source, _leading_comment(text))
+
+
+def load_spec(path: str | Path) -> Spec:
+    """Read and validate a YAML spec file; every failure is a one-line :class:`SpecError`."""
+    p = Path(path)
+    try:
+        text = p.read_text()
+    except FileNotFoundError:
+        raise SpecError(f"{path}: no such spec file") from None
+    except (IsADirectoryError, PermissionError, UnicodeDecodeError) as exc:
+        raise SpecError(f"{path}: cannot read spec: {exc.__class__.__name__}") from None
+    return load_spec_text(text, str(path))
+
+
+def load_problem(path: str | Path) -> Problem:
+    """``load_spec(path).to_problem()``."""
+    return load_spec(path).to_problem()
+
+
+__all__ = ["SpecError", "Spec", "load_spec", "load_spec_text", "parse_spec", "load_problem", "TARGET_KINDS",
+           "WHEEL_POSITIONS"]
