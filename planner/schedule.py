@@ -1,0 +1,564 @@
+"""Schedule NLP: (s_t, beta_t, s_d) per station that digs the target trench without losing traction.
+
+Formulation (CasADi ``nlpsol`` + IPOPT with MUMPS)
+-------------------------------------------------
+Decision variables per station k: the trenching wheel's slip ratio s_t and
+slip angle beta_t [rad], the driving wheels' slip ratio s_d, and the sinkages
+z_t, z_df, z_dr [m] of the trenching, front-driving and rear-driving wheels
+(scaled by 1 cm). Sinkage mode "load": equalities Fz(z) = static load for all
+three (exact and smooth); mode "fixed": z_t is held at ``fixed_sinkage`` by
+its bounds (the testbed) and only the driving wheels' equalities remain.
+
+Objective (documented units, all terms dimensionless after weighting)::
+
+    J = w_profile  * mean_k sum_j w_j ((z_k(y_j) - z*_k(y_j)) / 1 mm)^2          [mm^2]
+      + w_smooth   * sum_intervals dt ((ds_t/dt)^2 + (dbeta_t/dt)^2 + (ds_d/dt)^2) / T   [1/s^2]
+      + w_energy   * sum_k dx_k P_k / v                                            [J]
+
+with w_j the trapezoid weights of the lateral grid times the target's weight,
+normalised to sum 1 (a weighted mean square), T the duration of the run, and
+P_k = sum over the four wheels of relu(torque * omega) the motor power without
+regeneration; P / v is the wheel energy per metre of trench [J/m].
+
+Constraints per station: net traction >= margin (+ back-off) and lateral
+margin >= 0 (when ``enforce_traction``), |torque| <= max_torque for each
+wheel, sinkages <= max_sinkage (variable bounds), slip bounds (variable
+bounds), and between stations |delta| <= rate limit x dt.
+
+Structure and parameters: the NLP is built once per structure (number of
+stations, lateral grid, trenching wheel, sinkage mode, soil, rover, wheel
+model, sharpness; :class:`StructureKey`) and cached; the targets, grid
+weights, objective weights, station times and spacings, speed and fixed
+sinkage are nlpsol parameters, the bounds are passed at solve time. One
+casadi Function per station (wheel + trench + rover, :mod:`planner.stage`) is
+mapped over the stations.
+
+Robustness: a multi-start from a coarse (s, beta, s_d) grid evaluated on the
+EXACT models (per-station objective and constraints pick the starts), warm
+starts, and an exact-model back-off: when the exact verification finds a
+station short of traction (or over a torque / sinkage limit) by delta, that
+station's NLP bound is tightened by delta + tolerance and the NLP re-solved
+from its own solution (at most ``BACKOFF_ROUNDS`` times). An infeasible
+problem is diagnosed on the exact grid: the message names the violated group,
+by how much, and where.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+import time
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from dynamics.params import DEG
+from dynamics.rover import static_loads
+from dynamics.trench import classify_shape
+from planner.problem import Problem
+from planner.result import Profiles, Result, SolverStats, Station, Verification, WarmStart
+from planner.stage import STAGE_OUTPUTS, StageKey, eval_stage, grid_weights, nlp_stage, unpack
+from planner.verify import VerificationReport, stage_key, station_weights, verify
+
+#: Sinkage variables are scaled by this [m].
+Z_SCALE = 0.01
+#: Number of variables per station: s_t, beta_t, s_d, z_t, z_df, z_dr.
+NV = 6
+#: Exact-model back-off rounds after the first solve.
+BACKOFF_ROUNDS = 3
+#: Smallest sinkage a variable may take [m].
+MIN_SINKAGE = 1e-4
+
+_OUT = {k: i for i, k in enumerate(STAGE_OUTPUTS)}
+_SUCCESS = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+
+
+@dataclass(frozen=True)
+class StructureKey:
+    """Everything that shapes the NLP's expressions (the cache key)."""
+
+    stage: StageKey
+    n: int
+    sinkage_mode: str
+
+    @property
+    def tag(self) -> str:
+        return f"{self.stage.trenching}/{self.n}/{self.sinkage_mode}/{hash(self) & 0xFFFFFFFF:08x}"
+
+
+def structure_key(problem: Problem) -> StructureKey:
+    return StructureKey(stage_key(problem, exact=False), problem.n_stations, problem.sinkage_mode)
+
+
+# -- constraint rows ---------------------------------------------------------
+def _g_rows(key: StructureKey) -> list[str]:
+    """Names of the per-station constraint rows (order of the g vector within a station)."""
+    rows = ["traction", "lateral", "torque_t", "torque_df", "torque_dr", "res_df", "res_dr"]
+    if key.sinkage_mode == "load":
+        rows.append("res_t")
+    return rows
+
+
+class _NLP:
+    """The built NLP of one structure: symbolic layout plus IPOPT instances (cold and warm)."""
+
+    def __init__(self, key: StructureKey, options: tuple):
+        self.key = key
+        n, ny = key.n, key.stage.ny
+        X = ca.MX.sym("X", NV, n)
+        target = ca.MX.sym("target", ny, n)
+        wq = ca.MX.sym("w", ny)
+        dt = ca.MX.sym("dt", max(n - 1, 1))
+        dxw = ca.MX.sym("dxw", n)
+        speed = ca.MX.sym("speed")
+        weights = ca.MX.sym("weights", 3)
+        scale = ca.DM([1, 1, 1, Z_SCALE, Z_SCALE, Z_SCALE])
+        V = X * ca.repmat(scale, 1, n)
+        out = nlp_stage(key.stage).map(n)(V, target, wq, speed)
+        o = {k: out[i, :] for k, i in _OUT.items()}
+        loads = static_loads(key.stage.rover)
+        rows = {
+            "traction": o["net_traction"], "lateral": o["lateral_margin"],
+            "torque_t": o["torque_t"], "torque_df": o["torque_df"], "torque_dr": o["torque_dr"],
+            "res_df": o["res_df"] / loads["front-left"], "res_dr": o["res_dr"] / loads["rear-left"],
+            "res_t": o["res_t"] / loads[key.stage.trenching],
+        }
+        self.rows = _g_rows(key)
+        g_station = ca.vertcat(*[rows[r] for r in self.rows])           # len(rows) x n
+        g = [ca.vec(g_station)]
+        if n > 1:
+            g.append(ca.vec(X[:3, 1:] - X[:3, :-1]))
+        profile, smooth, energy = _terms(o, V, dt, dxw, speed, n)
+        f = weights[0] * profile + weights[1] * smooth + weights[2] * energy
+        p = ca.vertcat(ca.vec(target), wq, dt, dxw, speed, weights)
+        nlp = {"x": ca.vec(X), "p": p, "f": f, "g": ca.vertcat(*g)}
+        opts = dict(options)
+        base = {"expand": True, "print_time": False, "record_time": True,
+                "ipopt.print_level": opts.pop("print_level", 0), "ipopt.sb": "yes",
+                "ipopt.linear_solver": "mumps", "ipopt.max_iter": opts.pop("max_iter", 500),
+                "ipopt.tol": opts.pop("tol", 1e-6), "ipopt.acceptable_tol": 1e-4,
+                "ipopt.acceptable_iter": 10, "ipopt.mu_strategy": "adaptive"}
+        self.cold = ca.nlpsol("schedule", "ipopt", nlp, base)
+        warm = dict(base)
+        warm.update({"ipopt.warm_start_init_point": "yes", "ipopt.warm_start_bound_push": 1e-6,
+                     "ipopt.warm_start_mult_bound_push": 1e-6, "ipopt.mu_init": 1e-4})
+        self.warm = ca.nlpsol("schedule_warm", "ipopt", nlp, warm)
+
+    # -- numbers of one problem ---------------------------------------------
+    def params(self, problem: Problem) -> np.ndarray:
+        n = problem.n_stations
+        wq = grid_weights(problem.target.y, problem.target.weight)
+        dt = np.diff(problem.t) if n > 1 else np.ones(1)
+        w = problem.weights
+        return np.concatenate([problem.target.z_array().T.ravel(order="F"), wq, dt,
+                               station_weights(problem), [problem.speed],
+                               [w.profile, w.smoothness, w.energy]])
+
+    def bounds(self, problem: Problem, backoff: dict[str, np.ndarray]):
+        c, n, r = problem.constraints, problem.n_stations, problem.rover.wheel.radius
+        zmax = min(c.max_sinkage, 1.8 * r)
+        lbx = np.zeros((NV, n))
+        ubx = np.zeros((NV, n))
+        lbx[0], ubx[0] = c.slip_ratio_t.lo, c.slip_ratio_t.hi
+        lbx[1], ubx[1] = c.slip_angle_t.lo, c.slip_angle_t.hi
+        lbx[2], ubx[2] = c.slip_ratio_d.lo, c.slip_ratio_d.hi
+        zub = np.maximum(zmax - backoff.get("sinkage", 0.0), MIN_SINKAGE) / Z_SCALE
+        lbx[3:], ubx[3:] = MIN_SINKAGE / Z_SCALE, zub
+        if problem.sinkage_mode == "fixed":
+            lbx[3] = ubx[3] = problem.fixed_sinkage / Z_SCALE
+        lo, hi = {}, {}
+        tmax = c.max_torque - backoff.get("torque", 0.0)
+        on = c.enforce_traction
+        lo["traction"] = (c.traction_margin + backoff.get("traction", 0.0)) if on else -np.inf
+        lo["lateral"] = backoff.get("lateral", 0.0) if on else -np.inf
+        hi["traction"] = hi["lateral"] = np.inf
+        for t in ("torque_t", "torque_df", "torque_dr"):
+            lo[t], hi[t] = -tmax, tmax
+        for e in ("res_df", "res_dr", "res_t"):
+            lo[e] = hi[e] = 0.0
+        lbg = np.vstack([np.broadcast_to(lo[k], n) for k in self.rows]).ravel(order="F")
+        ubg = np.vstack([np.broadcast_to(hi[k], n) for k in self.rows]).ravel(order="F")
+        if n > 1:
+            dt = np.diff(problem.t)
+            rate = np.array([c.rate_slip_ratio_t, c.rate_slip_angle_t, c.rate_slip_ratio_d])[:, None] * dt
+            lbg = np.concatenate([lbg, (-rate).ravel(order="F")])
+            ubg = np.concatenate([ubg, rate.ravel(order="F")])
+        return lbx.ravel(order="F"), ubx.ravel(order="F"), lbg, ubg
+
+
+def _terms(o: dict, V, dt, dxw, speed, n: int):
+    """Objective terms (profile [mm^2], smoothness [1/s^2], energy [J]) of mapped stage outputs ``o``."""
+    profile = ca.sum2(o["profile_cost"]) / n
+    energy = ca.dot(dxw, o["power"].T) / speed
+    smooth = 0
+    if n > 1:
+        d = V[:3, 1:] - V[:3, :-1]                                      # 3 x (n-1)
+        rate2 = ca.sum1(d * d) / (dt.T * dt.T)
+        smooth = ca.dot(rate2.T, dt) / ca.sum1(dt)
+    return profile, smooth, energy
+
+
+@functools.lru_cache(maxsize=16)
+def objective_terms_function(stage: StageKey, n: int) -> ca.Function:
+    """(V [6 x n physical], target, w, dt, dxw, speed) -> (profile, smoothness, energy), any ops of ``stage``."""
+    ny = stage.ny
+    V = ca.SX.sym("V", NV, n)
+    target, wq = ca.SX.sym("target", ny, n), ca.SX.sym("w", ny)
+    dt, dxw, speed = ca.SX.sym("dt", max(n - 1, 1)), ca.SX.sym("dxw", n), ca.SX.sym("speed")
+    out = nlp_stage(stage).map(n)(V, target, wq, speed)
+    o = {k: out[i, :] for k, i in _OUT.items()}
+    return ca.Function("objective_terms", [V, target, wq, dt, dxw, speed], list(_terms(o, V, dt, dxw, speed, n)))
+
+
+def schedule_objective(problem: Problem, s_t, beta_t, s_d, *, exact: bool = False) -> dict:
+    """Objective of a schedule with every sinkage from its load (smooth NLP model or exact).
+
+    Returns ``{"objective", "profile", "smoothness", "energy"}`` (see module doc); the
+    same expressions as the NLP's objective, so a grid search and the NLP compare fairly.
+    """
+    from planner.verify import evaluate
+
+    ev = evaluate(problem, s_t, beta_t, s_d, exact=exact)
+    n = problem.n_stations
+    z_t = np.full(n, problem.fixed_sinkage) if problem.sinkage_mode == "fixed" else ev["z_t"]
+    V = np.vstack([s_t, beta_t, s_d, z_t, ev["z_df"], ev["z_dr"]])
+    f = objective_terms_function(stage_key(problem, exact=exact), n)
+    dt = np.diff(problem.t) if n > 1 else np.ones(1)
+    terms = [float(v) for v in f(V, problem.target.z_array().T, grid_weights(problem.target.y, problem.target.weight),
+                                 dt, station_weights(problem), problem.speed)]
+    w = problem.weights
+    total = w.profile * terms[0] + w.smoothness * terms[1] + w.energy * terms[2]
+    return {"objective": total, "profile": terms[0], "smoothness": terms[1], "energy": terms[2]}
+
+
+@functools.lru_cache(maxsize=8)
+def _build(key: StructureKey, options: tuple) -> _NLP:
+    return _NLP(key, options)
+
+
+def _options(problem: Problem) -> tuple:
+    s = problem.solver
+    return (("max_iter", s.max_iter), ("tol", s.tol), ("print_level", s.print_level))
+
+
+# -- multi-start ---------------------------------------------------------------
+def _grid(iv, points, lo_cap=-np.inf, hi_cap=np.inf):
+    lo, hi = max(iv.lo, lo_cap), min(iv.hi, hi_cap)
+    return np.unique(np.linspace(lo, hi, points)) if hi > lo else np.array([lo])
+
+
+def coarse_grid(problem: Problem, n_s: int = 7, n_beta: int = 7, n_d: int = 5) -> np.ndarray:
+    """Coarse (s_t, beta_t, s_d) grid inside the bounds, 3 x G."""
+    c = problem.constraints
+    s = _grid(c.slip_ratio_t, n_s, hi_cap=0.9)
+    b = _grid(c.slip_angle_t, n_beta)
+    d = _grid(c.slip_ratio_d, n_d, hi_cap=0.9)
+    S, B, D = np.meshgrid(s, b, d, indexing="ij")
+    return np.vstack([S.ravel(), B.ravel(), D.ravel()])
+
+
+def grid_evaluation(problem: Problem, grid: np.ndarray, *, exact: bool = True) -> dict:
+    """Station-independent physics of every grid point (sinkages from loads), 1 x G rows.
+
+    The profile costs against each station's target are then a mapped
+    :func:`planner.stage.profile_cost_function` evaluation: ``cost`` is n x G.
+    """
+    from planner.stage import profile_cost_function
+
+    key = stage_key(problem, exact=exact)
+    fixed = problem.sinkage_mode == "fixed"
+    G = grid.shape[1]
+    zf = problem.fixed_sinkage if fixed else 0.0
+    u = np.vstack([grid, np.full(G, zf)])
+    ny = key.ny
+    out, z = eval_stage(key, fixed).map(G)(u, np.zeros((ny, G)), np.zeros((ny, 1)), problem.speed)
+    ev = unpack(np.asarray(out))
+    z = np.asarray(z)                                                   # ny x G
+    n = problem.n_stations
+    wq = grid_weights(problem.target.y, problem.target.weight)
+    tz = problem.target.z_array().T                                     # ny x n
+    cost = profile_cost_function(ny).map(n * G)(np.repeat(z, n, axis=1), np.tile(tz, (1, G)), wq)
+    ev["cost"] = np.asarray(cost).reshape(G, n).T
+    ev["z"] = z
+    return ev
+
+
+def station_penalty(problem: Problem, ev: dict, backoff: float = 0.0) -> np.ndarray:
+    """Station-local constraint violation of grid points (0 = feasible), 1 x G [N-ish]."""
+    c = problem.constraints
+    v = np.zeros_like(ev["net_traction"])
+    if c.enforce_traction:
+        v += np.maximum(c.traction_margin + backoff - ev["net_traction"], 0.0)
+        v += np.maximum(-ev["lateral_margin"], 0.0)
+    tq = np.maximum.reduce([np.abs(ev["torque_t"]), np.abs(ev["torque_df"]), np.abs(ev["torque_dr"])])
+    if math.isfinite(c.max_torque):
+        v += 10.0 * np.maximum(tq - c.max_torque, 0.0)
+    if math.isfinite(c.max_sinkage):
+        zmax = np.maximum.reduce([ev["z_t"], ev["z_df"], ev["z_dr"]])
+        v += 1e3 * np.maximum(zmax - c.max_sinkage, 0.0)
+    return np.where(np.isfinite(v), v, np.inf)
+
+
+def station_objective(problem: Problem, ev: dict) -> np.ndarray:
+    """Per-station objective of grid points without the rate coupling, n x G."""
+    w = problem.weights
+    dxw = station_weights(problem)[:, None]
+    energy = dxw * ev["power"][None, :] / problem.speed
+    return w.profile * ev["cost"] / problem.n_stations + w.energy * energy
+
+
+def _starts(problem: Problem, grid: np.ndarray, ev: dict, count: int) -> list[np.ndarray]:
+    """Up to ``count`` starting schedules (3 x n each) from the exact grid evaluation.
+
+    The first takes each station's best feasible grid point (least violation if
+    none is feasible); the others hold the best distinct constant (s, beta, s_d).
+    """
+    obj = station_objective(problem, ev)
+    pen = station_penalty(problem, ev)
+    score = obj + 1e3 * pen[None, :]
+    starts = [grid[:, np.argmin(score, axis=1)]]
+    total = np.argsort(score.sum(axis=0))
+    seen = {tuple(np.round(starts[0][:, 0], 6))}
+    for j in total:
+        if len(starts) >= count:
+            break
+        pt = tuple(np.round(grid[:, j], 6))
+        # distinct in (s_t, beta_t): s_d alone rarely changes the local minimum
+        if any(abs(pt[0] - q[0]) < 1e-9 and abs(pt[1] - q[1]) < 1e-9 for q in seen):
+            continue
+        seen.add(pt)
+        starts.append(np.repeat(grid[:, j:j + 1], problem.n_stations, axis=1))
+    return starts
+
+
+def _initial_x(problem: Problem, u: np.ndarray) -> np.ndarray:
+    """Full NLP start (scaled) from a 3 x n schedule: sinkages from the exact loads."""
+    from planner.verify import evaluate
+
+    ev = evaluate(problem, u[0], u[1], u[2], exact=False)
+    r = problem.rover.wheel.radius
+    z = [np.nan_to_num(ev[k], nan=0.3 * r) for k in ("z_t", "z_df", "z_dr")]
+    if problem.sinkage_mode == "fixed":
+        z[0] = np.full(problem.n_stations, problem.fixed_sinkage)
+    X = np.vstack([u, np.vstack(z) / Z_SCALE])
+    return X.ravel(order="F")
+
+
+# -- the solver ------------------------------------------------------------------
+class ScheduleSolver:
+    """Reusable schedule solver for one problem structure (built once, solves many)."""
+
+    def __init__(self, problem: Problem):
+        self.key = structure_key(problem)
+        self.nlp = _build(self.key, _options(problem))
+
+    def _run(self, problem, x0, p, bnds, warm: WarmStart | None = None):
+        lbx, ubx, lbg, ubg = bnds
+        x0 = np.clip(x0, lbx, ubx)
+        if warm is not None and warm.lam_x is not None:
+            sol = self.nlp.warm(x0=x0, p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg,
+                                lam_x0=np.asarray(warm.lam_x), lam_g0=np.asarray(warm.lam_g))
+            st = self.nlp.warm.stats()
+        else:
+            sol = self.nlp.cold(x0=x0, p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
+            st = self.nlp.cold.stats()
+        return {"x": np.asarray(sol["x"]).ravel(), "lam_x": np.asarray(sol["lam_x"]).ravel(),
+                "lam_g": np.asarray(sol["lam_g"]).ravel(), "f": float(sol["f"]),
+                "status": st["return_status"], "iter": int(st["iter_count"]),
+                "ok": st["return_status"] in _SUCCESS}
+
+    def solve(self, problem: Problem, warm_start: WarmStart | None = None, progress: bool = False) -> Result:
+        """Solve ``problem`` (same structure as the one this solver was built for)."""
+        if structure_key(problem) != self.key:
+            raise ValueError("problem structure differs from the one this ScheduleSolver was built for")
+        t0 = time.perf_counter()
+        pre = _precheck(problem)
+        if pre:
+            return _result(problem, "infeasible", pre, None, None, SolverStats(0, "not-run", 0.0, math.nan, 0))
+        p = self.nlp.params(problem)
+        backoff: dict[str, np.ndarray] = {}
+        bnds = self.nlp.bounds(problem, backoff)
+        runs = []
+        if warm_start is not None and warm_start.structure == self.key.tag and len(warm_start.x) == len(bnds[0]):
+            runs.append(self._run(problem, np.asarray(warm_start.x), p, bnds, warm_start))
+        grid = ev = None
+        if not runs or not runs[-1]["ok"]:
+            grid = coarse_grid(problem)
+            ev = grid_evaluation(problem, grid, exact=True)
+            for u in _starts(problem, grid, ev, max(problem.solver.multistart, 1)):
+                runs.append(self._run(problem, _initial_x(problem, u), p, bnds))
+                if progress:
+                    print(f"  start {len(runs)}: {runs[-1]['status']} f = {runs[-1]['f']:.6g}", flush=True)
+        ok = [r for r in runs if r["ok"]]
+        best = min(ok, key=lambda r: r["f"]) if ok else min(runs, key=lambda r: r["f"] if np.isfinite(r["f"]) else np.inf)
+        report = self._verify(problem, best["x"])
+        iters = sum(r["iter"] for r in runs)
+        # Exact-model back-off: tighten what the exact models found short, re-solve warm.
+        rounds = 0
+        while ok and not report.passed and rounds < BACKOFF_ROUNDS and _backoff_can_help(report):
+            rounds += 1
+            tol = report.tolerance
+            for g in ("traction", "lateral", "torque", "sinkage"):
+                extra = report.violations[g] + (2 * tol if g != "sinkage" else 2e-5) * (report.violations[g] > 0)
+                backoff[g] = backoff.get(g, np.zeros(problem.n_stations)) + extra
+            bnds = self.nlp.bounds(problem, backoff)
+            ws = WarmStart(list(best["x"]), list(best["lam_x"]), list(best["lam_g"]), self.key.tag)
+            r = self._run(problem, best["x"], p, bnds, ws)
+            iters += r["iter"]
+            runs.append(r)
+            if not r["ok"]:
+                break
+            best = r
+            report = self._verify(problem, best["x"])
+        wall = time.perf_counter() - t0
+        stats = SolverStats(iterations=iters, return_status=best["status"], wall_time=wall,
+                            objective=best["f"], multistart_runs=len(runs))
+        ws = WarmStart(list(best["x"]), list(best["lam_x"]), list(best["lam_g"]), self.key.tag)
+        if best["ok"] and report.passed:
+            status, msg = "success", report.message()
+            if rounds:
+                msg += f" after {rounds} back-off round(s)"
+        elif best["ok"]:
+            status, msg = "verification-failed", report.message()
+        elif _infeasible(best["status"]):
+            if ev is None:
+                grid = coarse_grid(problem)
+                ev = grid_evaluation(problem, grid, exact=True)
+            status, msg = "infeasible", diagnose(problem, grid, ev, report)
+        else:
+            status = "not-converged"
+            msg = f"IPOPT returned {best['status']} after {best['iter']} iterations; {report.message()}"
+        return _result(problem, status, msg, _schedule(best["x"], problem.n_stations), report, stats, ws)
+
+    def _verify(self, problem, x) -> VerificationReport:
+        u = _schedule(x, problem.n_stations)
+        return verify(problem, u[0], u[1], u[2])
+
+
+def _schedule(x: np.ndarray, n: int) -> np.ndarray:
+    return np.asarray(x).reshape(n, NV).T[:3]
+
+
+def _infeasible(status: str) -> bool:
+    return status in ("Infeasible_Problem_Detected", "Restoration_Failed", "Search_Direction_Becomes_Too_Small",
+                      "Not_Enough_Degrees_Of_Freedom", "Error_In_Step_Computation")
+
+
+def _backoff_can_help(report: VerificationReport) -> bool:
+    g = report.groups
+    fixable = ("traction", "lateral", "torque", "sinkage")
+    return all(g[k] <= report.tolerance for k in g if k not in fixable) and np.all(
+        [np.all(np.isfinite(report.violations[k])) for k in fixable])
+
+
+def _precheck(problem: Problem) -> str:
+    """Infeasibility that needs no solver (an impossible fixed sinkage)."""
+    c = problem.constraints
+    if problem.sinkage_mode == "fixed" and problem.fixed_sinkage > c.max_sinkage:
+        return (f"sinkage: fixed sinkage {problem.fixed_sinkage * 1e3:.3g} mm > max_sinkage "
+                f"{c.max_sinkage * 1e3:.3g} mm")
+    return ""
+
+
+def diagnose(problem: Problem, grid: np.ndarray, ev: dict, report: VerificationReport | None) -> str:
+    """Name the violated constraint group of an infeasible problem and by how much (exact grid).
+
+    Station-local limits first: the best value each group can reach at any grid
+    point; if every group is reachable alone, the groups cannot be met together
+    (or with the rate limits), and the NLP's last point names the worst group.
+    """
+    c = problem.constraints
+    parts = []
+    if c.enforce_traction:
+        best = int(np.nanargmax(ev["net_traction"]))
+        t = ev["net_traction"][best]
+        if t < c.traction_margin:
+            parts.append(
+                f"traction: best achievable net traction {t:.3g} N < margin {c.traction_margin:.3g} N at every "
+                f"station (best at s_t {grid[0, best]:.2f}, beta_t {grid[1, best] / DEG:.0f} deg, s_d "
+                f"{grid[2, best]:.2f}); driving wheels can pull at most {np.nanmax(ev['driving_pull']):.3g} N "
+                f"against at least {np.nanmin(ev['trenching_resistance']):.3g} N trenching resistance")
+        lat = np.nanmax(ev["lateral_margin"])
+        if lat < 0:
+            parts.append(f"lateral: side force exceeds the driving wheels' grip by at least {-lat:.3g} N")
+    if math.isfinite(c.max_torque):
+        tq = np.nanmin(np.maximum.reduce([np.abs(ev["torque_t"]), np.abs(ev["torque_df"]), np.abs(ev["torque_dr"])]))
+        if tq > c.max_torque:
+            parts.append(f"torque: smallest achievable wheel torque {tq:.3g} N m > max_torque {c.max_torque:.3g} N m")
+    if math.isfinite(c.max_sinkage):
+        z = np.nanmin(np.maximum.reduce([ev["z_t"], ev["z_df"], ev["z_dr"]]))
+        if z > c.max_sinkage:
+            parts.append(f"sinkage: smallest achievable sinkage {z * 1e3:.3g} mm > max_sinkage "
+                         f"{c.max_sinkage * 1e3:.3g} mm")
+    if not parts:
+        pen = station_penalty(problem, ev)
+        if np.all(pen > 0):
+            parts.append("no grid point meets traction, lateral, torque and sinkage limits together "
+                         f"(least total violation {np.min(pen):.3g})")
+        elif report is not None and not report.passed:
+            parts.append(f"constraints cannot be met together with the rate limits; at IPOPT's last point "
+                         f"{report.message()}")
+        else:
+            parts.append("IPOPT found no feasible point although the exact grid has one; try more multistart")
+    return "; ".join(parts)
+
+
+def _result(problem: Problem, status: str, message: str, u, report: VerificationReport | None,
+            stats: SolverStats, warm: WarmStart | None = None) -> Result:
+    n = problem.n_stations
+    y = list(map(float, problem.target.y))
+    target = problem.target.z_array().tolist()
+    stations: list[Station] = []
+    achieved: list[list[float]] = []
+    if report is not None and u is not None:
+        ev = report.evaluation
+        wq = grid_weights(problem.target.y, problem.target.weight)
+        tz = problem.target.z_array()
+        c = problem.constraints
+        for k in range(n):
+            dz = ev["z"][k] - tz[k]
+            margin = ev["net_traction"][k] - (c.traction_margin if c.enforce_traction else 0.0)
+            stations.append(Station(
+                x=float(problem.x[k]), t=float(problem.t[k]), s_t=float(u[0, k]), beta_t_deg=float(u[1, k] / DEG),
+                s_d=float(u[2, k]), sinkage=float(ev["z_t"][k]), depth=float(ev["depth"][k]),
+                shape=_shape(ev["bottom_width"][k], ev["step_width"][k]),
+                traction_margin=float(margin), torque=float(ev["max_torque"][k]),
+                profile_error=float(math.sqrt(max(float(np.dot(wq, dz * dz)), 0.0))),
+                rocker_moment=float(ev["rocker_moment"][k]),
+                sinkage_driving=float(max(ev["z_df"][k], ev["z_dr"][k])),
+                net_traction=float(ev["net_traction"][k]), lateral_margin=float(ev["lateral_margin"][k])))
+        achieved = ev["z"].tolist()
+        ver = Verification(report.tolerance, report.worst_violation, report.worst_group, report.groups)
+    else:
+        ver = Verification(problem.solver.verify_tol, math.inf, "", {})
+    return Result(
+        name=problem.name, status=status, message=message, solver=stats, verification=ver,
+        soil=problem.soil.to_dict(), wheel=problem.rover.wheel.to_dict(),
+        rover={k: v for k, v in problem.rover.to_dict().items() if k != "wheel"},
+        trenching_wheel=problem.trenching_wheel, stations=stations,
+        profiles=Profiles(y=y, target=target, achieved=achieved), problem=_plain(problem.to_dict()),
+        warm_start=warm)
+
+
+def _shape(bottom_width: float, step_width: float) -> str:
+    if not (np.isfinite(bottom_width) and np.isfinite(step_width)):
+        return "unknown"
+    return classify_shape(float(bottom_width), float(step_width))
+
+
+def _plain(obj):
+    if isinstance(obj, dict):
+        return {k: _plain(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_plain(v) for v in obj]
+    return obj
+
+
+def solve(problem: Problem, *, warm_start: WarmStart | None = None, progress: bool = False) -> Result:
+    """Solve one schedule problem (the solver for its structure is built once and cached)."""
+    return ScheduleSolver(problem).solve(problem, warm_start=warm_start, progress=progress)
+
+
+__all__ = ["ScheduleSolver", "solve", "WarmStart", "StructureKey", "structure_key", "coarse_grid",
+           "grid_evaluation", "station_objective", "schedule_objective", "objective_terms_function", "station_penalty", "diagnose", "Z_SCALE"]
