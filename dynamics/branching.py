@@ -109,6 +109,20 @@ class Ops:
         h = self.step(x, width)
         return h * a + (1 - h) * b
 
+    def odd(self, f, x, width: float):
+        """sign(x) f(|x|) for a function f with f(0) = 0 (odd extension).
+
+        Smooth: (x / a) f(a) with a = sqrt(x^2 + w^2), C-infinity, and for
+        f(u) ~ f'(0) u near 0 it keeps the slope f'(0) at x = 0 (a tanh(x/w)
+        times a smoothed |x| would halve the function near 0). Used for the
+        Janosi-Hanamoto shear sign(j) (1 - exp(-|j| / K)).
+        """
+        if not self.is_smooth:
+            return ca.sign(x) * f(ca.fabs(x))
+        w = self._w(width)
+        a = ca.sqrt(x * x + w * w)
+        return x / a * f(a)
+
 
 def _is_scalar(x) -> bool:
     try:

@@ -1,0 +1,113 @@
+"""Contact geometry of a rigid grousered wheel in deformable soil.
+
+Angles are measured at the axle from the downward vertical, positive toward
+the front of the wheel (Wong & Reece 1967; seed paper Fig. 3a). ``theta_1`` is
+the entry angle, ``theta_2 <= 0`` the exit angle and ``theta_m`` the angle of
+peak normal stress. Lengths in metres, angles in radians.
+
+Everything here is a CasADi expression of the (possibly symbolic) sinkage,
+slip ratio and slip angle, written once against :class:`dynamics.branching.Ops`.
+Python branches are taken only on *parameters* (floats of the frozen
+:class:`~dynamics.params.Soil` / :class:`~dynamics.params.Wheel`), never on the
+state.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+
+from .branching import Ops
+from .kinematics import spin_ratio
+from .params import Soil, Wheel
+
+#: Blend width of the slip-ratio clip in theta_m and in slip-sinkage [-].
+SLIP_WIDTH = 0.02
+
+#: Smallest theta_m - theta_2 [rad] (guards the equivalent-angle map when c1 = 0).
+MIN_REAR_SPAN = 1e-6
+
+
+@dataclass(frozen=True)
+class Contact:
+    """The state-dependent contact quantities shared by both wheel models.
+
+    Attributes
+    ----------
+    sinkage : expr
+        z0 [m], depth of the rim's lowest point below the undisturbed surface.
+    theta_1, theta_2, theta_m : expr
+        Entry, exit and peak-stress angles [rad].
+    spin_ratio : expr
+        rho = r omega / v [-] (:func:`dynamics.kinematics.spin_ratio`).
+    slip_angle : expr
+        beta [rad].
+    shear_radius : float
+        R = r + h_g [m], where the grouser tips shear the soil.
+    """
+
+    sinkage: object
+    theta_1: object
+    theta_2: object
+    theta_m: object
+    spin_ratio: object
+    slip_angle: object
+    shear_radius: float
+
+
+def shear_radius(wheel: Wheel) -> float:
+    """R = r + h_g [m]: grouser tips shear the soil (notes, "With grousers")."""
+    return wheel.radius + wheel.grouser_height
+
+
+def entry_angle(wheel: Wheel, sinkage):
+    """theta_1 = acos(1 - z0 / r) [rad] (Wong & Reece 1967)."""
+    return ca.acos(1 - sinkage / wheel.radius)
+
+
+def exit_angle(soil: Soil, wheel: Wheel, sinkage):
+    """theta_2 = -acos(1 - lambda z0 / r) [rad], lambda = soil.rebound_ratio.
+
+    lambda = 0 gives theta_2 = 0 exactly (and no acos(1), whose derivative is
+    infinite): a branch on a parameter, not on the state.
+    """
+    if soil.rebound_ratio == 0:
+        return 0.0 * sinkage
+    return -ca.acos(1 - soil.rebound_ratio * sinkage / wheel.radius)
+
+
+def peak_angle(soil: Soil, theta_1, slip_ratio, ops: Ops):
+    """theta_m = (c1 + c2 s) theta_1 [rad] (Wong & Reece 1967; Ishigami 2007).
+
+    The slip ratio is clipped to [0, 1) so that braking keeps the peak at
+    c1 theta_1: the fitted relation was measured for driving, and c2 s < 0
+    would move the peak behind the axle for a locked wheel.
+    """
+    s = ops.max(slip_ratio, 0.0, SLIP_WIDTH)
+    return (soil.c1 + soil.c2 * s) * theta_1
+
+
+def dynamic_sinkage(soil: Soil, static_sinkage, slip_ratio, ops: Ops):
+    """h = h0 + c4 s [m], dissertation eq. (3.29), c4 = soil.slip_sinkage.
+
+    Eq. (3.29) is stated for driving slip; braking keeps the static sinkage
+    here (s is floored at 0), so h >= h0 > 0 everywhere.
+    """
+    return static_sinkage + soil.slip_sinkage * ops.relu(slip_ratio, SLIP_WIDTH)
+
+
+def contact(soil: Soil, wheel: Wheel, sinkage, slip_ratio, slip_angle, ops: Ops) -> Contact:
+    """Contact geometry and kinematics at a given sinkage [m], slip ratio [-], slip angle [rad]."""
+    theta_1 = entry_angle(wheel, sinkage)
+    theta_2 = exit_angle(soil, wheel, sinkage)
+    theta_m = peak_angle(soil, theta_1, slip_ratio, ops)
+    return Contact(
+        sinkage=sinkage,
+        theta_1=theta_1,
+        theta_2=theta_2,
+        theta_m=theta_m,
+        spin_ratio=spin_ratio(slip_ratio, ops),
+        slip_angle=slip_angle,
+        shear_radius=shear_radius(wheel),
+    )

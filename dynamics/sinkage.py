@@ -1,0 +1,64 @@
+"""Sinkage from vertical load: a first estimate and unrolled Newton steps, as CasADi expressions.
+
+Both wheel models find the sinkage z0 with Fz(z0, s, beta) = W the same way,
+with a fixed number of Newton steps written out as an expression (no loop
+that depends on the state, no solver), so the result is an ordinary CasADi
+expression of (W, s, beta): C2 where Fz is, and usable inside an NLP.
+
+* Start: Bekker's sinkage of a rigid wheel (Bekker 1969; Wong, Theory of
+  Ground Vehicles eq. 2.53 form),
+  z = [3 W / ((3 - n) k_g b sqrt(2 r))]^(2 / (2 n + 1)),
+  k_g the grouser-blended pressure modulus (:mod:`dynamics.stress`).
+* Newton in logarithms, g(l) = log Fz(e^l) - log W with l = log z0: Fz grows
+  roughly like z0^(n + 1/2), so g is nearly linear in l and the iteration
+  converges in a few steps from Bekker's estimate. Steps are clipped to
+  +/- 1 (a factor e) and z0 is kept below 2 r.
+"""
+
+from __future__ import annotations
+
+import math
+
+import casadi as ca
+
+from .branching import Ops
+from .params import Soil, Wheel
+from .stress import grouser_stress_factor, pressure_modulus
+
+#: Floor of Fz inside the logarithm [N] (Fz <= 0 only far from a solution).
+FZ_FLOOR = 1e-9
+#: Floor of the log-log slope d log Fz / d log z0 [-] (physical values ~ n + 1/2).
+MIN_LOG_SLOPE = 0.2
+#: Largest Newton step in log z0 [-].
+MAX_LOG_STEP = 1.0
+#: Largest sinkage as a fraction of the diameter [-].
+MAX_SINKAGE_FRACTION = 1 - 1e-6
+
+
+def bekker_sinkage(soil: Soil, wheel: Wheel, load):
+    """Bekker's rigid-wheel sinkage [m] under ``load`` [N] (start of the Newton iteration)."""
+    n = soil.sinkage_exponent
+    k = pressure_modulus(soil, wheel) * grouser_stress_factor(soil, wheel)
+    scale = (3 - n) * k * wheel.width * math.sqrt(2 * wheel.radius)
+    return (3 * load / scale) ** (2 / (2 * n + 1))
+
+
+def newton_sinkage(fz: ca.Function, wheel: Wheel, load, slip_ratio, slip_angle, start, steps: int, ops: Ops):
+    """z0 [m] after ``steps`` Newton steps on log Fz(z0) = log W from ``start``.
+
+    Parameters
+    ----------
+    fz : casadi.Function
+        (sinkage, slip_ratio, slip_angle) -> (Fz, dFz/dsinkage).
+    """
+    log_max = math.log(MAX_SINKAGE_FRACTION * wheel.diameter)
+    log_w = ca.log(load)
+    ell = ca.log(start)
+    for _ in range(steps):
+        z = ca.exp(ell)
+        f, df = fz(z, slip_ratio, slip_angle)
+        f = ops.max(f, FZ_FLOOR, 1e-3 * FZ_FLOOR)
+        slope = ops.max(z * df / f, MIN_LOG_SLOPE, 0.05)
+        step = ops.clip((log_w - ca.log(f)) / slope, -MAX_LOG_STEP, MAX_LOG_STEP, 0.05)
+        ell = ops.min(ell + step, log_max, 1e-3)
+    return ca.exp(ell)

@@ -1,0 +1,118 @@
+"""Stress distributions under a rigid grousered wheel (one source of truth).
+
+Normal stress: Wong & Reece (1967) with Bekker's pressure-sinkage law; shear
+stress: Janosi-Hanamoto with the Mohr-Coulomb limit; lateral shear: Ishigami,
+Miwa, Nagatani & Yoshida (J. Field Robotics 24(3), 2007), eqs. for j_y and
+tau_y. Angles in radians from the downward vertical, stresses in Pa.
+
+Both wheel models (:mod:`dynamics.wheel_reference`, quadrature, and
+:mod:`dynamics.wheel_closed_form`, quadratic fits) integrate exactly these
+functions; they differ only in how they integrate.
+
+Conventions (decided for the package, stated once here)
+-------------------------------------------------------
+* Grousers: the shear acts at the shear radius R = r + h_g (the grouser
+  tips), so the shear displacement, the shear force element ``tau R b dtheta``
+  and the torque arm use R. The normal stress is the notes' blend
+  ``sigma = mu sigma_R + (1 - mu) sigma_r``, where ``sigma_rho`` is the
+  Wong-Reece stress ``k rho^n (cos theta - cos theta_1)^n`` written with the
+  radius rho of the surface in contact (grouser tips, a fraction mu =
+  wheel.grouser_tip_ratio of the rim, at R; bare rim at r). With one entry
+  angle for both this is the factor ``mu (R / r)^n + 1 - mu`` on the rim
+  stress; the normal force element is ``sigma r b dtheta``.
+* Shear displacement with rho = r omega / v (:func:`dynamics.kinematics.spin_ratio`):
+  ``j_x = R [(theta_1 - theta) - cos(beta) (sin theta_1 - sin theta) / rho]``,
+  ``j_y = R sin(beta) (theta_1 - theta) / rho``. For beta = 0 this is Wong-Reece
+  (driving: 1/rho = 1 - s) and for s_I on the heading Ishigami's
+  ``j_y = r (1 - s_I) (theta_1 - theta) tan(beta)``; it stays finite for a
+  locked wheel (rho floored) and at beta = 90 deg.
+* Shear stress, each direction on its own modulus (Ishigami 2007):
+  ``tau_i = (c + sigma tan phi) sign(j_i) (1 - exp(-|j_i| / K_i))``. The
+  smooth variant uses ``(j / a) (1 - exp(-a / K))``, a = sqrt(j^2 + w^2)
+  (:meth:`Ops.odd`), C-infinity at j = 0 (the exact form is only C1 there)
+  and within w / (2 K) relative of the exact form everywhere.
+"""
+
+from __future__ import annotations
+
+import math
+
+import casadi as ca
+
+from .branching import Ops
+from .contact import MIN_REAR_SPAN, Contact
+from .params import Soil, Wheel
+
+#: Blend width of the smooth floor in (cos theta - cos theta_1)^n [-].
+POWER_FLOOR_WIDTH = 1e-4
+
+#: Blend width of sign/abs of the shear displacement, as a fraction of K [-].
+SHEAR_WIDTH_FRACTION = 0.01
+
+
+def pressure_modulus(soil: Soil, wheel: Wheel) -> float:
+    """Bekker's k = k_c / b + k_phi [N/m^(n+2)]."""
+    return soil.k_c / wheel.width + soil.k_phi
+
+
+def grouser_stress_factor(soil: Soil, wheel: Wheel) -> float:
+    """mu (R / r)^n + (1 - mu) [-]: the grouser blend of the normal stress (module docstring)."""
+    mu = wheel.grouser_tip_ratio
+    ratio = (wheel.radius + wheel.grouser_height) / wheel.radius
+    return mu * ratio ** soil.sinkage_exponent + (1 - mu)
+
+
+def bekker_power(x, n: float, ops: Ops):
+    """x^n for x >= 0 [-]; a smooth floor keeps pow finite and C2 at x = 0 for non-integer n."""
+    if float(n).is_integer():
+        return x ** int(n)  # polynomial: smooth as it is, and x >= 0 in its region
+    if ops.is_smooth:
+        # floor at w log 2 > 0 rather than 0: (softplus)^n has bounded derivatives of all orders
+        return ops.relu(x, POWER_FLOOR_WIDTH) ** n
+    return ca.fmax(x, 0) ** n
+
+
+def equivalent_angle(c: Contact, theta, ops: Ops):
+    """Rear-region map theta -> theta_e in [theta_m, theta_1] (Wong & Reece 1967).
+
+    theta_e = theta_1 - (theta - theta_2) (theta_1 - theta_m) / (theta_m - theta_2).
+    """
+    span = ops.max(c.theta_m - c.theta_2, MIN_REAR_SPAN, MIN_REAR_SPAN)
+    return c.theta_1 - (theta - c.theta_2) * (c.theta_1 - c.theta_m) / span
+
+
+def normal_stress(soil: Soil, wheel: Wheel, c: Contact, theta, ops: Ops, *, rear: bool):
+    """sigma(theta) [Pa], Wong-Reece front (``rear=False``) or rear region, grouser blend.
+
+    Front, theta_m <= theta <= theta_1: sigma = f_g k r^n (cos theta - cos theta_1)^n;
+    rear, theta_2 <= theta < theta_m: the same at the equivalent angle theta_e.
+    The caller knows the region (the quadrature and the fits are split at
+    theta_m), so no branch on theta is needed.
+    """
+    angle = equivalent_angle(c, theta, ops) if rear else theta
+    x = ca.cos(angle) - ca.cos(c.theta_1)
+    k = pressure_modulus(soil, wheel) * grouser_stress_factor(soil, wheel)
+    return k * wheel.radius ** soil.sinkage_exponent * bekker_power(x, soil.sinkage_exponent, ops)
+
+
+def shear_displacement(c: Contact, theta):
+    """(j_x, j_y) [m] at theta: longitudinal and lateral, convention of the module docstring."""
+    R = c.shear_radius
+    jx = R * ((c.theta_1 - theta) - ca.cos(c.slip_angle) * (ca.sin(c.theta_1) - ca.sin(theta)) / c.spin_ratio)
+    jy = R * ca.sin(c.slip_angle) * (c.theta_1 - theta) / c.spin_ratio
+    return jx, jy
+
+
+def mobilised_fraction(j, modulus: float, ops: Ops):
+    """sign(j) (1 - exp(-|j| / K)) [-] (Janosi-Hanamoto), smooth at j = 0 in the smooth variant."""
+    return ops.odd(lambda a: 1 - ca.exp(-a / modulus), j, SHEAR_WIDTH_FRACTION * modulus)
+
+
+def shear_stresses(soil: Soil, c: Contact, theta, sigma, ops: Ops):
+    """(tau_x, tau_y) [Pa] at theta for the normal stress sigma there (Mohr-Coulomb limit)."""
+    jx, jy = shear_displacement(c, theta)
+    limit = soil.cohesion + sigma * math.tan(soil.friction_angle)
+    return (
+        limit * mobilised_fraction(jx, soil.shear_modulus_x, ops),
+        limit * mobilised_fraction(jy, soil.shear_modulus_y, ops),
+    )
