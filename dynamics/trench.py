@@ -1,0 +1,241 @@
+"""Trench cross-section left behind a trenching wheel (Pavlov & Johnson, ICRA 2019, Sec. II-B).
+
+Maps sinkage h0 [m], slip ratio s [-] and slip angle beta [rad] to the
+cross-section of the trench, through the four phases of the paper's soil-flow
+model (:mod:`dynamics.trench_flow`: eqs. 1-7, Fig. 4). One CasADi code gives
+the exact variant (``ops=EXACT``) and the smooth, C2 variant (``Ops.smooth``).
+
+The cross-section is a polyline of ``K = 7`` vertices (coincident where a
+feature is absent), left to right:
+
+0. left edge of the disturbed soil (z = 0)
+1. left pile peak (height h_L3)
+2. left end of the bottom / shelf
+3. right end of the bottom / shelf
+4. notch bottom below the step (coincides with 3 without a step)
+5. right pile peak (height h_R3)
+6. right edge of the disturbed soil (z = 0)
+
+Frame: y lateral, positive to the right of the direction of travel, 0 at the
+centre of the wheel's footprint on the undisturbed surface; z up, 0 = the
+undisturbed surface; metres. beta > 0 is the wheel turned to the right of its
+direction of travel (the paper's case); beta < 0 mirrors the profile
+(y -> -y, left <-> right), applied as a blend with ``ops.sign(beta)`` (the
+profile is symmetric below 10 deg, so the blend is exact there).
+"""
+
+from __future__ import annotations
+
+import functools
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from .branching import EXACT, Ops
+from .params import Soil, Wheel, check_state
+from .polyline import polyline_area, profile_on_grid
+from .trench_flow import ANGLE_WIDTH, LENGTH_WIDTH, deposition, grouser_removal, inward_flow, soil_separation
+
+TRENCH_FEATURES = ("depth", "bottom_width", "step_width", "step_height", "pile_left", "pile_right",
+                   "pile_left_y", "pile_right_y", "width", "net_area", "total_area", "rotated_area")
+
+#: Number of polyline vertices.
+K = 7
+
+#: A step lower than this [m] is not reported as a step (its shelf counts as the flat bottom):
+#: about the 0.6 mm scan noise of the paper's flat surface (Sec. III).
+STEP_MIN_HEIGHT = 5e-4
+
+#: Width tolerance [m] of :func:`classify_shape`.
+SHAPE_TOL = 5e-4
+
+#: Keys of :meth:`TrenchProfile.to_dict`, the JSON of ``trenchplan profile``.
+PROFILE_JSON_KEYS = ("y", "z", "depth", "shape", "bottom_width", "step_width", "step_height",
+                     "pile_left", "pile_right", "width", "net_area")
+
+
+def _right_turned_section(soil: Soil, wheel: Wheel, sinkage, slip_ratio, a, ops: Ops) -> dict:
+    """Cross-section for a = |beta| >= 0: vertices and features (unmirrored)."""
+    T = np.tan(soil.friction_angle)
+    sep = soil_separation(wheel, sinkage, a, ops)
+    rem = grouser_removal(soil, wheel, sep, slip_ratio, a, ops)
+    flow = inward_flow(soil, wheel, sinkage, a, sep, rem, ops)
+    dep = deposition(soil, wheel, a, sep, rem, flow, ops)
+    d, hl, hr, yb = flow["d"], flow["h_L3"], flow["h_R3"], flow["y_b"]
+    yd = yb + flow["p3"]
+    m, notch = dep["m"], dep["B"]
+    y = ca.vertcat(
+        yb - (d + 2 * hl) / T,
+        yb - (d + hl) / T,
+        yb - m / T,
+        yd + m / T - notch,
+        yd + m / T - notch / 2,
+        yd + (d + hr) / T,
+        yd + (d + 2 * hr) / T,
+    )
+    shelf_z = -d + m
+    z = ca.vertcat(0 * d, hl, shelf_z, shelf_z, shelf_z - notch * T / 2, hr, 0 * d)
+    step_height = notch * T / 2
+    shelf = y[3] - y[2]
+    is_step = ops.step(step_height - STEP_MIN_HEIGHT, LENGTH_WIDTH)
+    feats = dict(
+        depth=d - m + step_height,
+        bottom_width=(1 - is_step) * shelf,
+        step_width=is_step * shelf,
+        step_height=step_height,
+        pile_left=hl,
+        pile_right=hr,
+        pile_left_y=y[1],
+        pile_right_y=y[5],
+        width=y[6] - y[0],
+        total_area=sep["A_tot"],
+        rotated_area=rem["A_rot"],
+    )
+    return dict(feats, y_vertices=y, z_vertices=z)
+
+
+def trench_section(soil: Soil, wheel: Wheel, sinkage, slip_ratio, slip_angle, *, ops: Ops = EXACT) -> dict:
+    """Trench cross-section as CasADi expressions.
+
+    Parameters
+    ----------
+    soil, wheel : Soil, Wheel
+    sinkage : float or casadi expression
+        h0 [m], 0 < h0 <= wheel.radius.
+    slip_ratio : float or casadi expression
+        s [-] in [-1, 1) (convention of :mod:`dynamics.kinematics`).
+    slip_angle : float or casadi expression
+        beta [rad] in [-pi/2, pi/2], > 0 with the wheel turned right of travel.
+    ops : Ops
+        ``EXACT`` or ``Ops.smooth(sharpness)``.
+
+    Returns
+    -------
+    dict
+        Every name of :data:`TRENCH_FEATURES` (lengths [m], areas [m^2]; depth and
+        pile heights positive) and ``y_vertices``, ``z_vertices`` (K x 1 columns).
+    """
+    check_state(wheel, sinkage=sinkage, slip_ratio=slip_ratio, slip_angle=slip_angle)
+    a = ops.abs(slip_angle, ANGLE_WIDTH)
+    sec = _right_turned_section(soil, wheel, sinkage, slip_ratio, a, ops)
+    sigma = ops.sign(slip_angle, ANGLE_WIDTH)
+    keep, flip = (1 + sigma) / 2, (1 - sigma) / 2
+    y, z = sec["y_vertices"], sec["z_vertices"]
+    rev = list(range(K - 1, -1, -1))
+    y_m = keep * y + flip * (-y[rev])
+    z_m = keep * z + flip * z[rev]
+    out = dict(sec)
+    out["y_vertices"], out["z_vertices"] = y_m, z_m
+    out["pile_left"] = keep * sec["pile_left"] + flip * sec["pile_right"]
+    out["pile_right"] = keep * sec["pile_right"] + flip * sec["pile_left"]
+    out["pile_left_y"] = keep * sec["pile_left_y"] - flip * sec["pile_right_y"]
+    out["pile_right_y"] = keep * sec["pile_right_y"] - flip * sec["pile_left_y"]
+    out["net_area"] = polyline_area(y_m, z_m)
+    return out
+
+
+def _outputs() -> tuple[str, ...]:
+    return ("z",) + TRENCH_FEATURES + ("y_vertices", "z_vertices")
+
+
+@functools.lru_cache(maxsize=64)
+def trench_function(soil: Soil, wheel: Wheel, y_grid: tuple[float, ...], *, ops: Ops = EXACT) -> ca.Function:
+    """CasADi Function (sinkage, slip_ratio, slip_angle) -> z on ``y_grid`` [m], features, vertices.
+
+    Outputs, by name: ``z`` (len(y_grid) x 1), each of :data:`TRENCH_FEATURES`,
+    ``y_vertices`` and ``z_vertices`` (K x 1). Built once per (soil, wheel,
+    grid, ops) and cached; SX inside, so ``.map(N)`` batches it cheaply.
+    """
+    h0, s, beta = ca.SX.sym("sinkage"), ca.SX.sym("slip_ratio"), ca.SX.sym("slip_angle")
+    sec = trench_section(soil, wheel, h0, s, beta, ops=ops)
+    grid = ca.DM(list(y_grid)) if len(y_grid) else ca.DM.zeros(0, 1)
+    z = profile_on_grid(sec["y_vertices"], sec["z_vertices"], grid, ops=ops) if len(y_grid) else ca.SX.zeros(0, 1)
+    names = _outputs()
+    values = [z] + [sec[k] for k in TRENCH_FEATURES] + [sec["y_vertices"], sec["z_vertices"]]
+    tag = "smooth" if ops.is_smooth else "exact"
+    return ca.Function(f"trench_{tag}", [h0, s, beta], values,
+                       ["sinkage", "slip_ratio", "slip_angle"], list(names))
+
+
+def classify_shape(bottom_width: float, step_width: float, tol: float = SHAPE_TOL) -> str:
+    """Trench shape of Fig. 2 / Fig. 8: "stepped" if q > tol, else "flat" if p3 > tol, else "pointed"."""
+    if step_width > tol:
+        return "stepped"
+    if bottom_width > tol:
+        return "flat"
+    return "pointed"
+
+
+@dataclass
+class TrenchProfile:
+    """A numeric trench cross-section (SI: metres, square metres).
+
+    ``y``, ``z``: the polyline with duplicate vertices removed; ``shape``: see
+    :func:`classify_shape`; the other fields are :data:`TRENCH_FEATURES`.
+    """
+
+    y: np.ndarray
+    z: np.ndarray
+    depth: float
+    shape: str
+    bottom_width: float
+    step_width: float
+    step_height: float
+    pile_left: float
+    pile_right: float
+    width: float
+    net_area: float
+    pile_left_y: float = 0.0
+    pile_right_y: float = 0.0
+    total_area: float = 0.0
+    rotated_area: float = 0.0
+
+    def to_dict(self) -> dict:
+        """The JSON object of ``trenchplan profile --json`` (keys :data:`PROFILE_JSON_KEYS`)."""
+        out = {"y": [float(v) for v in self.y], "z": [float(v) for v in self.z]}
+        for k in PROFILE_JSON_KEYS[2:]:
+            v = getattr(self, k)
+            out[k] = v if isinstance(v, str) else float(v)
+        return out
+
+
+def _dedupe(y: np.ndarray, z: np.ndarray, tol: float = 1e-12) -> tuple[np.ndarray, np.ndarray]:
+    keep = np.ones(len(y), dtype=bool)
+    keep[1:] = (np.abs(np.diff(y)) > tol) | (np.abs(np.diff(z)) > tol)
+    return y[keep], z[keep]
+
+
+def trench_profile(soil: Soil, wheel: Wheel, sinkage: float, slip_ratio: float, slip_angle: float, *,
+                   ops: Ops = EXACT) -> TrenchProfile:
+    """Numeric cross-section for one (h0 [m], s [-], beta [rad]); validates the inputs."""
+    check_state(wheel, sinkage=sinkage, slip_ratio=slip_ratio, slip_angle=slip_angle)
+    res = trench_function(soil, wheel, (), ops=ops)(sinkage=sinkage, slip_ratio=slip_ratio,
+                                                     slip_angle=slip_angle)
+    f = {k: float(res[k]) for k in TRENCH_FEATURES}
+    y, z = _dedupe(np.array(res["y_vertices"]).ravel(), np.array(res["z_vertices"]).ravel())
+    return TrenchProfile(y=y, z=z, shape=classify_shape(f["bottom_width"], f["step_width"]), **f)
+
+
+def evaluate_trench(soil: Soil, wheel: Wheel, *, sinkage, slip_ratio, slip_angle, y_grid,
+                    ops: Ops = EXACT) -> dict[str, np.ndarray]:
+    """Batched evaluation through ``trench_function(...).map(N)``.
+
+    Inputs broadcast to a common length N (scalars or 1-D arrays, SI). Returns
+    ``z`` as (N, len(y_grid)), ``y_vertices``/``z_vertices`` as (N, K) and each
+    feature as (N,).
+    """
+    h0, s, beta = np.broadcast_arrays(np.atleast_1d(np.asarray(sinkage, float)),
+                                      np.atleast_1d(np.asarray(slip_ratio, float)),
+                                      np.atleast_1d(np.asarray(slip_angle, float)))
+    n = h0.size
+    fn = trench_function(soil, wheel, tuple(float(v) for v in np.ravel(y_grid)), ops=ops)
+    res = fn.map(n)(sinkage=h0.reshape(1, -1), slip_ratio=s.reshape(1, -1), slip_angle=beta.reshape(1, -1))
+    out = {k: np.array(res[k]).T for k in ("z", "y_vertices", "z_vertices")}
+    out.update({k: np.array(res[k]).ravel() for k in TRENCH_FEATURES})
+    return out
+
+
+__all__ = ["TRENCH_FEATURES", "K", "STEP_MIN_HEIGHT", "SHAPE_TOL", "PROFILE_JSON_KEYS", "trench_section",
+           "profile_on_grid", "trench_function", "TrenchProfile", "trench_profile", "classify_shape",
+           "evaluate_trench"]
