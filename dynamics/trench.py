@@ -33,6 +33,7 @@ import casadi as ca
 import numpy as np
 
 from .branching import EXACT, Ops
+from .errors import check_range
 from .params import Soil, Wheel, check_state
 from .polyline import polyline_area, profile_on_grid
 from .trench_flow import ANGLE_WIDTH, LENGTH_WIDTH, deposition, grouser_removal, inward_flow, soil_separation
@@ -53,6 +54,13 @@ SHAPE_TOL = 5e-4
 #: Keys of :meth:`TrenchProfile.to_dict`, the JSON of ``trenchplan profile``.
 PROFILE_JSON_KEYS = ("y", "z", "depth", "shape", "bottom_width", "step_width", "step_height",
                      "pile_left", "pile_right", "width", "net_area")
+
+
+def _check_inputs(wheel: Wheel, sinkage, slip_ratio, slip_angle) -> None:
+    """Numeric inputs only: sinkage in (0, r] (the projection of eq. 1 assumes h0 <= r), s, beta."""
+    check_state(wheel, slip_ratio=slip_ratio, slip_angle=slip_angle)
+    if isinstance(sinkage, (int, float)) and not isinstance(sinkage, bool):
+        check_range("sinkage", sinkage, 0, wheel.radius, lo_open=True, unit="m")
 
 
 def _right_turned_section(soil: Soil, wheel: Wheel, sinkage, slip_ratio, a, ops: Ops) -> dict:
@@ -116,10 +124,12 @@ def trench_section(soil: Soil, wheel: Wheel, sinkage, slip_ratio, slip_angle, *,
         Every name of :data:`TRENCH_FEATURES` (lengths [m], areas [m^2]; depth and
         pile heights positive) and ``y_vertices``, ``z_vertices`` (K x 1 columns).
     """
-    check_state(wheel, sinkage=sinkage, slip_ratio=slip_ratio, slip_angle=slip_angle)
-    a = ops.abs(slip_angle, ANGLE_WIDTH)
-    sec = _right_turned_section(soil, wheel, sinkage, slip_ratio, a, ops)
+    _check_inputs(wheel, sinkage, slip_ratio, slip_angle)
     sigma = ops.sign(slip_angle, ANGLE_WIDTH)
+    # |beta| = beta sign(beta): smooth, beta tanh(beta / w) is exact to exp(-2|beta|/w) away
+    # from 0 (ops.abs would shift every angle by w).
+    a = slip_angle * sigma
+    sec = _right_turned_section(soil, wheel, sinkage, slip_ratio, a, ops)
     keep, flip = (1 + sigma) / 2, (1 - sigma) / 2
     y, z = sec["y_vertices"], sec["z_vertices"]
     rev = list(range(K - 1, -1, -1))
@@ -209,12 +219,21 @@ def _dedupe(y: np.ndarray, z: np.ndarray, tol: float = 1e-12) -> tuple[np.ndarra
 def trench_profile(soil: Soil, wheel: Wheel, sinkage: float, slip_ratio: float, slip_angle: float, *,
                    ops: Ops = EXACT) -> TrenchProfile:
     """Numeric cross-section for one (h0 [m], s [-], beta [rad]); validates the inputs."""
-    check_state(wheel, sinkage=sinkage, slip_ratio=slip_ratio, slip_angle=slip_angle)
+    _check_inputs(wheel, sinkage, slip_ratio, slip_angle)
     res = trench_function(soil, wheel, (), ops=ops)(sinkage=sinkage, slip_ratio=slip_ratio,
                                                      slip_angle=slip_angle)
     f = {k: float(res[k]) for k in TRENCH_FEATURES}
     y, z = _dedupe(np.array(res["y_vertices"]).ravel(), np.array(res["z_vertices"]).ravel())
     return TrenchProfile(y=y, z=z, shape=classify_shape(f["bottom_width"], f["step_width"]), **f)
+
+
+def sinkage_for_load(soil: Soil, wheel: Wheel, load: float, slip_ratio: float, slip_angle: float, *,
+                     ops: Ops = EXACT, model: str = "closed-form") -> float:
+    """Sinkage h0 [m] that carries ``load`` [N] at (s, beta [rad]), from the wheel model (:mod:`dynamics.wheel`)."""
+    from .wheel import evaluate_wheel  # the trench model itself does not need the wheel model
+
+    out = evaluate_wheel(soil, wheel, slip_ratio=slip_ratio, slip_angle=slip_angle, load=load, ops=ops, model=model)
+    return float(np.ravel(out["sinkage"])[0])
 
 
 def evaluate_trench(soil: Soil, wheel: Wheel, *, sinkage, slip_ratio, slip_angle, y_grid,
@@ -228,6 +247,11 @@ def evaluate_trench(soil: Soil, wheel: Wheel, *, sinkage, slip_ratio, slip_angle
     h0, s, beta = np.broadcast_arrays(np.atleast_1d(np.asarray(sinkage, float)),
                                       np.atleast_1d(np.asarray(slip_ratio, float)),
                                       np.atleast_1d(np.asarray(slip_angle, float)))
+    for name, arr in (("sinkage", h0), ("slip_ratio", s), ("slip_angle", beta)):
+        bad = arr[~np.isfinite(arr)]
+        for v in ([bad[0]] if bad.size else [arr.min(), arr.max()]):
+            _check_inputs(wheel, **{"sinkage": 0.5 * wheel.radius, "slip_ratio": 0.0, "slip_angle": 0.0,
+                                    name: float(v)})
     n = h0.size
     fn = trench_function(soil, wheel, tuple(float(v) for v in np.ravel(y_grid)), ops=ops)
     res = fn.map(n)(sinkage=h0.reshape(1, -1), slip_ratio=s.reshape(1, -1), slip_angle=beta.reshape(1, -1))
@@ -238,4 +262,5 @@ def evaluate_trench(soil: Soil, wheel: Wheel, *, sinkage, slip_ratio, slip_angle
 
 __all__ = ["TRENCH_FEATURES", "K", "STEP_MIN_HEIGHT", "SHAPE_TOL", "PROFILE_JSON_KEYS", "trench_section",
            "profile_on_grid", "trench_function", "TrenchProfile", "trench_profile", "classify_shape",
+           "sinkage_for_load",
            "evaluate_trench"]
