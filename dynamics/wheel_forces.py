@@ -68,14 +68,9 @@ class Moments(NamedTuple):
         return Moments(*(a + b for a, b in zip(self, other)))
 
 
-def profile(soil: Soil, wheel: Wheel, c: Contact, theta, ops: Ops, *, rear: bool, sigma=None) -> Profile:
-    """All integrands at angle theta in the rear ([theta_2, theta_m]) or front region.
-
-    ``sigma`` may be given where it is known analytically (0 at the ends of the
-    Wong-Reece distribution), which avoids evaluating 0^n.
-    """
-    if sigma is None:
-        sigma = normal_stress(soil, wheel, c, theta, ops, rear=rear)
+def profile(soil: Soil, wheel: Wheel, c: Contact, theta, ops: Ops, *, rear: bool) -> Profile:
+    """All integrands at angle theta in the rear ([theta_2, theta_m]) or front region."""
+    sigma = normal_stress(soil, wheel, c, theta, ops, rear=rear)
     tau_x, tau_y = shear_stresses(soil, c, theta, sigma, ops)
     return Profile(sigma, tau_x, tau_y, side_wall_bulldozing(soil, wheel, c, theta))
 

@@ -1,0 +1,89 @@
+"""``trenchplan wheel``: evaluate one wheel (sinkage, contact angles, forces) at a slip ratio and slip angle.
+
+Exactly one of ``--load`` [N] (sinkage found from the load) or ``--sinkage``
+[m] (fixed, as on the seed paper's testbed; Fz is then the load it carries).
+``--json`` prints one JSON object in SI units with the keys of
+:data:`dynamics.wheel.WHEEL_OUTPUTS`; otherwise a table with units.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+
+from planner.cli import UsageError
+
+#: (label, unit, scale from SI) for the table.
+_TABLE = {
+    "sinkage": ("sinkage", "mm", 1e3),
+    "entry_angle": ("entry angle theta_1", "deg", 180 / math.pi),
+    "exit_angle": ("exit angle theta_2", "deg", 180 / math.pi),
+    "Fx": ("drawbar pull Fx", "N", 1.0),
+    "Fy": ("lateral force Fy", "N", 1.0),
+    "Fz": ("vertical load Fz", "N", 1.0),
+    "torque": ("driving torque T", "N m", 1.0),
+    "bulldozing": ("frontal bulldozing", "N", 1.0),
+}
+
+#: Relative load mismatch above which the load is reported as not carried [-].
+_LOAD_TOLERANCE = 0.01
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    from dynamics.wheel import MODELS
+
+    p.add_argument("--soil", default="icra2019", help="soil preset (default icra2019)")
+    p.add_argument("--wheel", default="k10-mini", help="wheel preset (default k10-mini)")
+    given = p.add_mutually_exclusive_group(required=True)
+    given.add_argument("--load", type=float, metavar="N", help="vertical load on the wheel [N]")
+    given.add_argument("--sinkage", type=float, metavar="M", help="fixed sinkage [m]")
+    p.add_argument("--slip", type=float, required=True, metavar="S", help="slip ratio s in [-1, 1)")
+    p.add_argument("--slip-angle-deg", type=float, default=0.0, metavar="DEG",
+                   help="slip angle beta in [-90, 90] deg (default 0)")
+    p.add_argument("--model", choices=MODELS, default="closed-form", help="evaluation model (default closed-form)")
+    p.add_argument("--smooth", action="store_true", help="smooth (C2) variant instead of the exact one")
+    p.add_argument("--sharpness", type=float, metavar="K", help="sharpness of the smooth variant (default 1)")
+    p.add_argument("--slip-sinkage", action="store_true", help="slip-sinkage h = h0 + c4 s (dissertation eq. 3.29)")
+    p.add_argument("--json", action="store_true", help="print one JSON object (SI units)")
+
+
+def _ops(args: argparse.Namespace):
+    from dynamics.branching import EXACT, Ops
+
+    if args.sharpness is not None and not args.smooth:
+        raise UsageError("trenchplan wheel: --sharpness needs --smooth")
+    if not args.smooth:
+        return EXACT
+    k = 1.0 if args.sharpness is None else args.sharpness
+    if not (k > 0 and math.isfinite(k)):
+        raise UsageError(f"trenchplan wheel: --sharpness = {k:g} is out of range: allowed (0, inf)")
+    return Ops.smooth(k)
+
+
+def run(args: argparse.Namespace) -> int:
+    from dynamics.params import DEG
+    from dynamics.presets import soil, wheel
+    from dynamics.wheel import evaluate_wheel
+
+    ops = _ops(args)
+    out = evaluate_wheel(
+        soil(args.soil), wheel(args.wheel), slip_ratio=args.slip, slip_angle=args.slip_angle_deg * DEG,
+        sinkage=args.sinkage, load=args.load, ops=ops, model=args.model, slip_sinkage=args.slip_sinkage,
+    )
+    values = {k: float(v) for k, v in out.items()}
+    if args.load is not None and not args.slip_sinkage and abs(values["Fz"] - args.load) > _LOAD_TOLERANCE * args.load:
+        print(f"warning: the sinkage iteration did not balance load = {args.load:g} N (Fz = {values['Fz']:.3g} N "
+              f"at sinkage {values['sinkage'] * 1e3:.3g} mm): at this slip the wheel may carry no such load "
+              "below its axle (see docs/wheel.md)", file=sys.stderr)
+    if args.json:
+        print(json.dumps(values))
+        return 0
+    variant = f"smooth, sharpness {ops.sharpness:g}" if ops.is_smooth else "exact"
+    given = f"load {args.load:g} N" if args.load is not None else f"sinkage {args.sinkage * 1e3:g} mm"
+    print(f"soil {args.soil}, wheel {args.wheel}, model {args.model} ({variant}); {given}, "
+          f"slip ratio {args.slip:g}, slip angle {args.slip_angle_deg:g} deg")
+    for key, (label, unit, scale) in _TABLE.items():
+        print(f"  {label:<22} {values[key] * scale:>10.4g} {unit}")
+    return 0
