@@ -23,12 +23,14 @@ Readings chosen where the paper is ambiguous (all conserve area exactly):
   and it grows to the left, inside the wheel's deepest chord; below 10 deg it
   is centred (symmetric). Written with a pin fraction ``lam`` (1: right end
   pinned, 1/2: centred), blended across 10 deg.
-* Exhausted pile: if eq. 7 would need a negative peak on one side, that pile
-  has run out: its peak is 0 and eq. 7 is dropped (the soil lies on one side
-  only, Sec. IV "piles of sand on both sides or just one side"). If both run
-  out (all soil carried by the grousers at beta ~ 0 and high slip) the trench
-  walls collapse at the angle of repose beyond the original width and the
-  trench, centred, holds just the set-aside area.
+* Piles only shrink: "the soil is assumed to move along the steepest gradient,
+  meaning only inward flow", so each final peak lies in [0, h_2] of its pile.
+  Where eq. 7 would break that, the peak sits on the bound and eq. 7 is
+  dropped; an exhausted pile (h_2 = 0, e.g. the grousers took all of A_R1)
+  leaves soil on one side only (Sec. IV "piles of sand on both sides or just
+  one side"). If both peaks sit on bounds (all soil carried by the grousers at
+  beta ~ 0 and high slip) eq. 6 is dropped too: the trench walls stand at the
+  angle of repose, the width follows from the area, centred on the band.
 * Deposition (phase 4) as one fill of the set-aside area A' into the trench,
   parametrised by the fill level m above the bottom and the notch width B:
   filled area F = m p3 + m^2 / T - B^2 T / 4 (exact for the walls at phi).
@@ -145,7 +147,7 @@ def grouser_removal(soil, wheel, sep: dict, slip_ratio, a, ops: Ops) -> dict:
 def inward_flow(soil, wheel, sinkage, a, sep: dict, rem: dict, ops: Ops) -> dict:
     """Piles flowing back into the trench: eqs. 5-7 in closed form, then the flat bottom.
 
-    Unknowns: peaks h_L3, h_R3 >= 0, depth d <= h0, flat-bottom width p3 >= 0
+    Unknowns: peaks h_L3, h_R3, depth d <= h0, flat-bottom width p3 >= 0
     (``u = p3 tan(phi)``). With P = (h_R2 + w T + h_L2) / 2 (eq. 6),
     Q = h_R2 + (w / 2 - y_d) T (eq. 7, y_d the deepest point), S = 2P - Q and
     A' the set-aside area:
@@ -153,14 +155,21 @@ def inward_flow(soil, wheel, sinkage, a, sep: dict, rem: dict, ops: Ops) -> dict
     * pointed: 2 d^2 + 4 P d - (Q^2 + S^2 + 4 A' T) = 0 (eqs. 5-7), i.e.
       d = -P + sqrt(P^2 + (Q^2 + S^2) / 2 + 2 A' T), h_R3 = (Q - d) / 2,
       h_L3 = (S - d) / 2;
-    * one pile exhausted (eq. 7 dropped): d = (P^2 + A' T) / (2 P), the other
-      peak P - d; both exhausted: d = sqrt(A' T);
     * flat (pointed d > h0): d = h0 and, with the bottom pinned at fraction lam
       (mu = 1 - lam), k u^2 - 2 B u + C = 0, B = lam (S - h0) + mu (Q - h0) + 2 h0,
       C = (S - h0)^2 + (Q - h0)^2 - 4 h0^2 + 4 A' T, k = lam^2 + mu^2, the small
-      root u = C / (B + sqrt(B^2 - k C)); exhausted: (h + h0)^2 = 2 P h0 - A' T.
+      root u = C / (B + sqrt(B^2 - k C)).
 
-    Returns d, h_L3, h_R3, p3 [m] and the bottom's left end y_b [m].
+    Soil moves only down the steepest gradient ("only inward flow"), so a pile
+    can only shrink: 0 <= h_3 <= h_2 on each side. Where eq. 7 would break that
+    bound, the peak sits on the bound c and eq. 7 is dropped (an exhausted pile,
+    c = 0, leaves soil on one side only): with P_c = P - c,
+    d = (P_c^2 + A' T + c^2) / (2 P_c) (pointed) or
+    (h + h0)^2 = h0^2 + 2 P h0 - A' T - (c + h0)^2 (flat). With both peaks on
+    bounds eq. 6 is dropped too: d = sqrt(c_L^2 + c_R^2 + A' T) (pointed) or
+    u = (c_L^2 + c_R^2 - h0^2 + A' T) / h0 (flat), and the trench is centred.
+
+    Returns d, h_L3, h_R3, p3 [m], the bottom's left end y_b [m] and y_d [m].
     """
     T = math.tan(soil.friction_angle)
     b = wheel.width
@@ -173,38 +182,60 @@ def inward_flow(soil, wheel, sinkage, a, sep: dict, rem: dict, ops: Ops) -> dict
     lam = 1 - low / 2
     mu = 1 - lam
     width = w + (h_l2 + h_r2) / T  # disturbed width, kept by eq. 6
-    P = ops.max(width * T / 2, 1e-9, 1e-9)
+    P = width * T / 2
     Q = h_r2 + (w / 2 - y_d) * T
     S = 2 * P - Q
     L = LENGTH_WIDTH
-    zero = 0 * P
 
+    def bound(h, h2):
+        """(violation < 0 if h is outside [0, h2], the bound it broke)."""
+        return ops.min(h, h2 - h, L), ops.where(h, h2, 0 * h, L)
+
+    def pointed_one_fixed(c):
+        pc = ops.max(P - c, 1e-9, 1e-9)
+        d = (pc * pc + at + c * c) / (2 * pc)
+        return d, pc - d
+
+    def flat_one_fixed(c):
+        h = sqrt_pos(h0 * h0 + 2 * P * h0 - at - (c + h0) ** 2, ops, 1e-5) - h0
+        return h, 2 * P - 2 * c - 2 * h0 - 2 * h
+
+    def solve(normal, one_fixed, both_fixed):
+        """Select the case: eq. 7 holds, one peak on its bound, or both (see the docstring)."""
+        d_n, hl_n, hr_n, u_n = normal
+        viol_r, c_r = bound(hr_n, h_r2)
+        viol_l, c_l = bound(hl_n, h_l2)
+        d_r, hl_r, u_r = one_fixed(c_r)  # right peak fixed
+        d_l, hr_l, u_l = one_fixed(c_l)
+        viol_rl, c_rl = bound(hl_r, h_l2)
+        viol_lr, c_lr = bound(hr_l, h_r2)
+        right = where_all(ops, viol_rl, (d_r, hl_r, c_r, u_r), both_fixed(c_rl, c_r), L)
+        left = where_all(ops, viol_lr, (d_l, c_l, hr_l, u_l), both_fixed(c_l, c_lr), L)
+        other = where_all(ops, viol_l - viol_r, right, left, L)  # the side that breaks its bound more
+        return where_all(ops, ops.min(viol_r, viol_l, L), normal, other, L)
+
+    zero = 0 * P
     # pointed bottom (eqs. 5-7)
     d_n = -P + ca.sqrt(P * P + (Q * Q + S * S) / 2 + 2 * at)
-    hl_n, hr_n = (S - d_n) / 2, (Q - d_n) / 2
-    d_x = (P * P + at) / (2 * P)
-    h_x = P - d_x
-    d_dd = sqrt_pos(at, ops, 1e-5)
-    single = where_all(ops, hl_n - hr_n, (d_x, h_x, zero), (d_x, zero, h_x), L)
-    exhausted = where_all(ops, h_x, single, (d_dd, zero, zero), L)
-    pointed = where_all(ops, ops.min(hl_n, hr_n, L), (d_n, hl_n, hr_n), exhausted, L) + (zero,)
-
+    pointed = solve(
+        (d_n, (S - d_n) / 2, (Q - d_n) / 2, zero),
+        lambda c: pointed_one_fixed(c) + (zero,),
+        lambda cl, cr: (sqrt_pos(cl * cl + cr * cr + at, ops, 1e-5), cl, cr, zero),
+    )
     # flat bottom at depth h0 (Fig. 4f)
     sa, qa = S - h0, Q - h0
     kk = lam * lam + mu * mu
     bb = lam * sa + mu * qa + 2 * h0
     cc = sa * sa + qa * qa - 4 * h0 * h0 + 4 * at
     u_n = cc / ops.max(bb + sqrt_pos(bb * bb - kk * cc, ops, 1e-5), h0, L)
-    hl_f, hr_f = (sa - lam * u_n) / 2, (qa - mu * u_n) / 2
-    h_fx = sqrt_pos(2 * P * h0 - at, ops, 1e-5) - h0
-    u_fx = 2 * P - 2 * h0 - 2 * h_fx
-    u_dd = at / h0 - h0
-    f_single = where_all(ops, hl_f - hr_f, (h0, h_fx, zero, u_fx), (h0, zero, h_fx, u_fx), L)
-    f_exh = where_all(ops, h_fx, f_single, (h0, zero, zero, u_dd), L)
-    flat = where_all(ops, ops.min(hl_f, hr_f, L), (h0 + zero, hl_f, hr_f, u_n), f_exh, L)
-
+    flat = solve(
+        (h0 + zero, (sa - lam * u_n) / 2, (qa - mu * u_n) / 2, u_n),
+        lambda c: (h0 + zero,) + flat_one_fixed(c),
+        lambda cl, cr: (h0 + zero, cl, cr, (cl * cl + cr * cr - h0 * h0 + at) / h0),
+    )
     d, h_l3, h_r3, u = where_all(ops, h0 - pointed[0], pointed, flat, L)
-    # Anchor at the left edge; a trench widened by double exhaustion stays centred.
+    # Anchor at the left edge (eq. 6 makes it the right edge too); a trench whose
+    # width eq. 6 no longer fixes stays centred on the disturbed band.
     excess = (2 * h_l3 + 2 * h_r3 + 2 * d + u) / T - width
     y_left = -w / 2 - h_l2 / T
     y_b = y_left + (2 * h_l3 + d) / T - excess / 2
