@@ -31,11 +31,13 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from dynamics.branching import EXACT, Ops
+    from dynamics.errors import check_range
     from dynamics.params import DEG
     from dynamics.presets import soil, wheel
     from dynamics.trench import sinkage_for_load, trench_profile
 
     s, w = soil(args.soil), wheel(args.wheel)
+    check_range("sharpness", args.sharpness, 0, None, lo_open=True)
     ops = Ops.smooth(args.sharpness) if args.smooth else EXACT
     beta = args.slip_angle_deg * DEG
     h0 = args.sinkage

@@ -1,0 +1,141 @@
+"""Smooth (C2) trench variant: deviation from the exact one, derivatives, convergence with sharpness."""
+
+from __future__ import annotations
+
+import math
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from dynamics.branching import Ops
+from dynamics.params import DEG
+from dynamics.presets import soil, wheel
+from dynamics.trench import TRENCH_FEATURES, evaluate_trench, trench_section
+from dynamics.trench_flow import HIGH_SPLIT_ANGLE, LOW_ANGLE
+from dynamics.polyline import profile_on_grid
+
+SOIL, WHEEL = soil("icra2019"), wheel("k10-mini")
+GRID = np.linspace(-0.2, 0.2, 801)
+SMOOTH = Ops.smooth(1.0)
+
+
+def boundary_distance_deg(h0, beta):
+    """Distance of |beta| to the nearest slip-angle regime boundary (10, 80 deg, corners aligned)."""
+    a = np.abs(beta)
+    high = np.arctan2(WHEEL.width, 2 * np.sqrt(2 * WHEEL.radius * h0 - h0 * h0))
+    return np.min(np.abs(np.stack([a - LOW_ANGLE, a - HIGH_SPLIT_ANGLE, a - high])), axis=0) / DEG
+
+
+def mean_abs_dz(h0, s, beta, ops):
+    """Mean |z_smooth - z_exact| [m] over the exact profile's disturbed width (Table I wheel)."""
+    ex = evaluate_trench(SOIL, WHEEL, sinkage=h0, slip_ratio=s, slip_angle=beta, y_grid=GRID)
+    sm = evaluate_trench(SOIL, WHEEL, sinkage=h0, slip_ratio=s, slip_angle=beta, y_grid=GRID, ops=ops)
+    inside = (GRID >= ex["y_vertices"][:, :1]) & (GRID <= ex["y_vertices"][:, -1:])
+    return (np.abs(sm["z"] - ex["z"]) * inside).sum(axis=1) / inside.sum(axis=1)
+
+
+@pytest.fixture(scope="module")
+def sample():
+    rng = np.random.default_rng(3)
+    n = 1500
+    h0 = rng.uniform(0.005, 0.025, n)
+    s = rng.uniform(-1.0, 0.95, n)
+    beta = rng.uniform(-90.0, 90.0, n) * DEG
+    return h0, s, beta, boundary_distance_deg(h0, beta), mean_abs_dz(h0, s, beta, SMOOTH)
+
+
+def test_deviation_away_from_regime_boundaries(sample):
+    """Issue item 3: <= 0.3 mm mean |dz| away from the regime boundaries (measured: mean 0.005, max 0.12)."""
+    *_, dist, dev = sample
+    far = dist >= 3.0
+    assert far.sum() > 1000
+    assert dev[far].max() <= 0.3e-3
+    assert dev[far].mean() <= 0.02e-3
+
+
+def test_deviation_near_regime_boundaries(sample):
+    """Near a boundary the exact profile jumps (eq. 2 switches on); the blend deviates within bounds."""
+    *_, dist, dev = sample
+    near = (dist >= 1.0) & (dist < 3.0)
+    at = dist < 1.0
+    assert dev[near].max() <= 2.5e-3 and dev[near].mean() <= 0.4e-3
+    assert dev[at].max() <= 6e-3 and dev[at].mean() <= 2e-3
+
+
+def test_smooth_converges_to_exact_with_sharpness():
+    h0, s = np.full(3, 0.015), np.array([0.5, 0.0, 0.9])
+    beta = np.array([11.0, 36.5, 79.0]) * DEG  # 1 deg or less from a boundary
+    devs = [mean_abs_dz(h0, s, beta, Ops.smooth(k)).max() for k in (1.0, 4.0, 16.0)]
+    assert devs[0] > devs[1] > devs[2]
+    assert devs[2] <= 0.05e-3
+
+
+def test_smooth_keeps_the_invariants(sample):
+    h0, s, beta, *_ = sample
+    res = evaluate_trench(SOIL, WHEEL, sinkage=h0, slip_ratio=s, slip_angle=beta, y_grid=(), ops=SMOOTH)
+    assert np.all(np.isfinite(res["y_vertices"])) and np.all(np.isfinite(res["z_vertices"]))
+    assert np.max(np.abs(res["net_area"]) / res["total_area"]) <= 0.02
+    assert np.all(res["depth"] <= h0 + 0.3e-3)
+    slopes = np.diff(res["z_vertices"], axis=1) / np.maximum(np.diff(res["y_vertices"], axis=1), 1e-6)
+    assert np.max(np.abs(slopes)) <= math.tan(SOIL.friction_angle) * 1.001
+
+
+@pytest.fixture(scope="module")
+def derivative_functions():
+    x = ca.SX.sym("x", 3)  # sinkage, slip ratio, slip angle
+    sec = trench_section(SOIL, WHEEL, x[0], x[1], x[2], ops=SMOOTH)
+    grid = ca.DM(np.linspace(-0.12, 0.12, 25))
+    out = ca.vertcat(profile_on_grid(sec["y_vertices"], sec["z_vertices"], grid, ops=SMOOTH),
+                     *[sec[k] for k in TRENCH_FEATURES])
+    value = ca.Function("v", [x], [out])
+    jac = ca.Function("j", [x], [ca.jacobian(out, x)])
+    w = ca.SX.sym("w", out.numel())
+    scalar = ca.dot(w, out)
+    hess = ca.Function("h", [x, w], [ca.hessian(scalar, x)[0], ca.gradient(scalar, x)])
+    return value, jac, hess, out.numel()
+
+
+POINTS = [(0.012, 0.0, 45.0), (0.015, 0.5, 22.5), (0.008, 0.9, 5.0), (0.02, -0.5, 70.0),
+          (0.015, 0.8, 10.0), (0.01, 0.3, 85.0), (0.015, 0.2, -30.0), (0.015, 0.6, 0.0)]
+
+
+@pytest.mark.parametrize("point", POINTS)
+def test_jacobian_matches_finite_differences(derivative_functions, point):
+    value, jac, _, _ = derivative_functions
+    x = np.array([point[0], point[1], point[2] * DEG])
+    steps = np.array([1e-7, 1e-6, 1e-6])
+    J = np.array(jac(x))
+    for i in range(3):
+        e = np.zeros(3)
+        e[i] = steps[i]
+        fd = (np.array(value(x + e)) - np.array(value(x - e))).ravel() / (2 * steps[i])
+        scale = np.maximum(np.abs(fd), np.abs(J[:, i])) + 1e-6
+        assert np.all(np.abs(J[:, i] - fd) <= 1e-3 * scale), (i, np.max(np.abs(J[:, i] - fd) / scale))
+
+
+@pytest.mark.parametrize("point", POINTS)
+def test_hessian_matches_finite_differences(derivative_functions, point):
+    """C2: the exact Hessian agrees with differences of the exact gradient."""
+    _, _, hess, n = derivative_functions
+    rng = np.random.default_rng(1)
+    w = rng.normal(size=n)
+    x = np.array([point[0], point[1], point[2] * DEG])
+    steps = np.array([1e-7, 1e-6, 1e-6])
+    H = np.array(hess(x, w)[0])
+    assert np.all(np.isfinite(H))
+    for i in range(3):
+        e = np.zeros(3)
+        e[i] = steps[i]
+        fd = (np.array(hess(x + e, w)[1]) - np.array(hess(x - e, w)[1])).ravel() / (2 * steps[i])
+        scale = np.maximum(np.abs(fd), np.abs(H[:, i])) + 1e-3
+        assert np.all(np.abs(H[:, i] - fd) <= 2e-3 * scale), (i, H[:, i], fd)
+
+
+def test_depth_second_derivative_is_bounded_across_the_10_deg_switch(derivative_functions):
+    """The smooth blend has finite curvature where the exact model jumps."""
+    _, _, hess, n = derivative_functions
+    w = np.zeros(n)
+    w[25 + TRENCH_FEATURES.index("depth")] = 1.0
+    curv = [float(hess(np.array([0.015, 0.5, b * DEG]), w)[0][2, 2]) for b in np.linspace(8, 12, 41)]
+    assert np.all(np.isfinite(curv))
