@@ -45,6 +45,7 @@ by how much, and where.
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import math
 import time
@@ -56,7 +57,7 @@ import numpy as np
 from dynamics.params import DEG
 from dynamics.rover import static_loads
 from dynamics.trench import classify_shape
-from planner.problem import Problem
+from planner.problem import Problem, Target
 from planner.result import Profiles, Result, SolverStats, Station, Verification, WarmStart
 from planner.stage import STAGE_OUTPUTS, StageKey, eval_stage, grid_weights, nlp_stage, unpack
 from planner.verify import VerificationReport, stage_key, station_weights, verify
@@ -67,8 +68,15 @@ Z_SCALE = 0.01
 NV = 6
 #: Exact-model back-off rounds after the first solve.
 BACKOFF_ROUNDS = 3
+#: Largest number of anchor stations solved alone to start the full NLP.
+MAX_ANCHORS = 5
+#: Up to this many stations the full NLP is also started from the coarse-grid schedules.
+FULL_MULTISTART_MAX_N = 0
 #: Smallest sinkage a variable may take [m].
 MIN_SINKAGE = 1e-4
+
+#: IPOPT options applied on top of the defaults (for experiments and the benchmark).
+IPOPT_OPTIONS: dict = {}
 
 _OUT = {k: i for i, k in enumerate(STAGE_OUTPUTS)}
 _SUCCESS = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
@@ -106,39 +114,44 @@ class _NLP:
     def __init__(self, key: StructureKey, options: tuple):
         self.key = key
         n, ny = key.n, key.stage.ny
-        X = ca.MX.sym("X", NV, n)
-        target = ca.MX.sym("target", ny, n)
-        wq = ca.MX.sym("w", ny)
-        dt = ca.MX.sym("dt", max(n - 1, 1))
-        dxw = ca.MX.sym("dxw", n)
-        speed = ca.MX.sym("speed")
-        weights = ca.MX.sym("weights", 3)
-        scale = ca.DM([1, 1, 1, Z_SCALE, Z_SCALE, Z_SCALE])
-        V = X * ca.repmat(scale, 1, n)
-        out = nlp_stage(key.stage).map(n)(V, target, wq, speed)
-        o = {k: out[i, :] for k, i in _OUT.items()}
-        loads = static_loads(key.stage.rover)
-        rows = {
-            "traction": o["net_traction"], "lateral": o["lateral_margin"],
-            "torque_t": o["torque_t"], "torque_df": o["torque_df"], "torque_dr": o["torque_dr"],
-            "res_df": o["res_df"] / loads["front-left"], "res_dr": o["res_dr"] / loads["rear-left"],
-            "res_t": o["res_t"] / loads[key.stage.trenching],
-        }
         self.rows = _g_rows(key)
-        g_station = ca.vertcat(*[rows[r] for r in self.rows])           # len(rows) x n
-        g = [ca.vec(g_station)]
-        if n > 1:
-            g.append(ca.vec(X[:3, 1:] - X[:3, :-1]))
-        profile, smooth, energy = _terms(o, V, dt, dxw, speed, n)
-        f = weights[0] * profile + weights[1] * smooth + weights[2] * energy
-        p = ca.vertcat(ca.vec(target), wq, dt, dxw, speed, weights)
-        nlp = {"x": ca.vec(X), "p": p, "f": f, "g": ca.vertcat(*g)}
+        R = len(self.rows)
+        X = ca.MX.sym("X", NV, n)
+        x = ca.vec(X)
+        npar = ny * n + ny + max(n - 1, 1) + n + 1 + 3
+        p = ca.MX.sym("p", npar)
+        target, wq, dt, dxw, speed, weights = _split_params(p, n, ny)
+        # per-station objective coefficients: profile mean over stations, energy dx / v
+        coef = ca.vertcat(ca.repmat(weights[0] / n, 1, n), weights[2] * dxw.T / speed)
+        d = _stage_derivatives(key.stage, tuple(self.rows))
+        smooth = _smoothness(X, dt, n) * weights[1]
+        fk, grad_k = d["grad"].map(n)(X, target, wq, speed, coef)
+        f = ca.sum2(fk) + smooth
+        g_st, jac_k = d["jac"].map(n)(X, target, wq, speed)
+        rate = ca.vec(X[:3, 1:] - X[:3, :-1]) if n > 1 else ca.MX(0, 1)
+        g = ca.vertcat(ca.vec(g_st), rate)
+        # Derivatives assembled from mapped per-station derivatives: the stations are
+        # coupled only through the (quadratic) smoothness and the (linear) rate rows.
+        grad_f = ca.vec(grad_k) + ca.gradient(smooth, x)
+        jac = ca.vertcat(ca.MX(_block_diag(R, NV, n), ca.vec(jac_k)), ca.jacobian(rate, x))
+        lam_f, lam_g = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", g.numel())
+        hess_k = d["hess"].map(n)(X, target, wq, speed, lam_f * coef, ca.reshape(lam_g[:R * n], R, n))
+        hess = ca.MX(_block_diag(NV, NV, n), ca.vec(hess_k)) + lam_f * ca.hessian(smooth, x)[0]
+        fns = {
+            "grad_f": ca.Function("grad_f", [x, p], [f, grad_f], ["x", "p"], ["f", "grad_f_x"]),
+            "jac_g": ca.Function("jac_g", [x, p], [g, jac], ["x", "p"], ["g", "jac_g_x"]),
+            "hess_lag": ca.Function("hess_lag", [x, p, lam_f, lam_g], [ca.triu(hess)],
+                                    ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"]),
+        }
+        nlp = {"x": x, "p": p, "f": f, "g": g}
         opts = dict(options)
-        base = {"expand": True, "print_time": False, "record_time": True,
+        base = {"expand": False, "print_time": False, "record_time": True,
                 "ipopt.print_level": opts.pop("print_level", 0), "ipopt.sb": "yes",
                 "ipopt.linear_solver": "mumps", "ipopt.max_iter": opts.pop("max_iter", 500),
                 "ipopt.tol": opts.pop("tol", 1e-6), "ipopt.acceptable_tol": 1e-4,
                 "ipopt.acceptable_iter": 10, "ipopt.mu_strategy": "adaptive"}
+        base.update(fns)
+        base.update(IPOPT_OPTIONS)
         self.cold = ca.nlpsol("schedule", "ipopt", nlp, base)
         warm = dict(base)
         warm.update({"ipopt.warm_start_init_point": "yes", "ipopt.warm_start_bound_push": 1e-6,
@@ -230,6 +243,63 @@ def schedule_objective(problem: Problem, s_t, beta_t, s_d, *, exact: bool = Fals
     w = problem.weights
     total = w.profile * terms[0] + w.smoothness * terms[1] + w.energy * terms[2]
     return {"objective": total, "profile": terms[0], "smoothness": terms[1], "energy": terms[2]}
+
+
+def _split_params(p, n: int, ny: int):
+    """(target ny x n, w ny, dt, dxw n, speed, weights 3) from the parameter vector (layout of _NLP.params)."""
+    i = 0
+    out = []
+    for size in (ny * n, ny, max(n - 1, 1), n, 1, 3):
+        out.append(p[i:i + size])
+        i += size
+    out[0] = ca.reshape(out[0], ny, n)
+    return out
+
+
+def _smoothness(X, dt, n: int):
+    """Time-mean squared rate of (s_t, beta_t, s_d) [1/s^2] (X rows 0-2 are unscaled)."""
+    if n == 1:
+        return ca.MX(0)
+    d = X[:3, 1:] - X[:3, :-1]
+    rate2 = ca.sum1(d * d) / (dt.T * dt.T)
+    return ca.dot(rate2.T, dt) / ca.sum1(dt)
+
+
+def _block_diag(rows: int, cols: int, n: int) -> ca.Sparsity:
+    """Sparsity of n dense rows x cols blocks on the diagonal; its nonzeros are vec([B_0 ... B_n-1])."""
+    return ca.diagcat(*[ca.Sparsity.dense(rows, cols)] * n)
+
+
+@functools.lru_cache(maxsize=16)
+def _stage_derivatives(stage: StageKey, rows: tuple[str, ...]) -> dict[str, ca.Function]:
+    """Per-station SX Functions of the scaled variables x (6): rows, Jacobian, objective gradient, Hessian.
+
+    ``coef`` = (profile coefficient, energy coefficient) of the station's objective
+    share: f_k = coef_0 profile_cost + coef_1 power.
+    """
+    ny = stage.ny
+    x = ca.SX.sym("x", NV)
+    target, wq, speed = ca.SX.sym("target", ny), ca.SX.sym("w", ny), ca.SX.sym("speed")
+    coef, lam = ca.SX.sym("coef", 2), ca.SX.sym("lam", len(rows))
+    V = x * ca.DM([1, 1, 1, Z_SCALE, Z_SCALE, Z_SCALE])
+    out = nlp_stage(stage)(V, target, wq, speed)
+    o = {k: out[i] for k, i in _OUT.items()}
+    loads = static_loads(stage.rover)
+    named = {
+        "traction": o["net_traction"], "lateral": o["lateral_margin"],
+        "torque_t": o["torque_t"], "torque_df": o["torque_df"], "torque_dr": o["torque_dr"],
+        "res_df": o["res_df"] / loads["front-left"], "res_dr": o["res_dr"] / loads["rear-left"],
+        "res_t": o["res_t"] / loads[stage.trenching],
+    }
+    g = ca.vertcat(*[named[r] for r in rows])
+    fk = coef[0] * o["profile_cost"] + coef[1] * o["power"]
+    lag = fk + ca.dot(lam, g)
+    return {
+        "jac": ca.Function("stage_jac", [x, target, wq, speed], [g, ca.densify(ca.jacobian(g, x))]),
+        "grad": ca.Function("stage_grad", [x, target, wq, speed, coef], [fk, ca.densify(ca.gradient(fk, x))]),
+        "hess": ca.Function("stage_hess", [x, target, wq, speed, coef, lam],
+                            [ca.densify(ca.hessian(lag, x)[0])]),
+    }
 
 
 @functools.lru_cache(maxsize=8)
@@ -332,6 +402,83 @@ def _starts(problem: Problem, grid: np.ndarray, ev: dict, count: int) -> list[np
     return starts
 
 
+def _anchor_stations(problem: Problem) -> list[int]:
+    """Stations solved alone to start the full NLP: one per distinct target, at most MAX_ANCHORS."""
+    z = np.round(problem.target.z_array(), 9)
+    first: dict[bytes, int] = {}
+    for k, row in enumerate(z):
+        first.setdefault(row.tobytes(), k)
+    idx = sorted(first.values())
+    if len(idx) > MAX_ANCHORS:
+        idx = sorted(set(np.round(np.linspace(0, problem.n_stations - 1, MAX_ANCHORS)).astype(int).tolist()))
+    return idx
+
+
+def station_problem(problem: Problem, k: int) -> Problem:
+    """Station ``k`` of ``problem`` alone (no rates, no smoothness): a one-station Problem."""
+    t = problem.target
+    return dataclasses.replace(problem, name=f"{problem.name}[{k}]", stations=(problem.stations[k],),
+                               target=Target(y=t.y, z=(t.z[k],), weight=t.weight, kind=t.kind))
+
+
+def _top_points(score: np.ndarray, grid: np.ndarray, count: int) -> list[int]:
+    """Indices of the ``count`` best grid points with distinct (s_t, beta_t)."""
+    out: list[int] = []
+    for j in np.argsort(score):
+        if len(out) >= count or not np.isfinite(score[j]):
+            break
+        if any(abs(grid[0, j] - grid[0, i]) < 1e-9 and abs(grid[1, j] - grid[1, i]) < 1e-9 for i in out):
+            continue
+        out.append(int(j))
+    return out
+
+
+def _anchor_start(problem: Problem, grid: np.ndarray, ev: dict, sub: "ScheduleSolver", progress: bool = False):
+    """Multi-start at a few anchor stations alone, then a start for every station (3 x n).
+
+    Each anchor station is solved as a one-station NLP (one cached structure,
+    a few milliseconds per run) from its best exact-grid points; every station
+    then starts from whichever anchor solution -- or their interpolation along
+    the trench -- scores best there on the exact models.
+    """
+    from planner.verify import evaluate
+
+    score = station_objective(problem, ev) + 1e3 * station_penalty(problem, ev)[None, :]
+    anchors = _anchor_stations(problem)
+    runs, best = [], []
+    for k in anchors:
+        sp = station_problem(problem, k)
+        p, bnds = sub.nlp.params(sp), sub.nlp.bounds(sp, {})
+        cand = []
+        for j in _top_points(score[k], grid, max(problem.solver.multistart, 1)):
+            r = sub._run(sp, _initial_x(sp, grid[:, j:j + 1]), p, bnds)
+            r["full"] = False
+            runs.append(r)
+            cand.append(r)
+        ok = [r for r in cand if r["ok"]]
+        if ok:
+            best.append((k, _schedule(min(ok, key=lambda r: r["f"])["x"], 1)[:, 0]))
+    if progress:
+        print(f"  anchors {anchors}: {len(runs)} one-station runs", flush=True)
+    if not best:
+        return None, runs
+    xs = problem.x[[k for k, _ in best]]
+    U = np.array([u for _, u in best]).T                                # 3 x A
+    ev_a = grid_evaluation(problem, U, exact=True)
+    sc_a = station_objective(problem, ev_a) + 1e3 * station_penalty(problem, ev_a)[None, :]   # n x A
+    choice = U[:, np.argmin(sc_a, axis=1)]
+    if len(best) > 1:
+        interp = np.vstack([np.interp(problem.x, xs, U[i]) for i in range(3)])
+        ev_i = evaluate(problem, *interp, exact=True)
+        w = problem.weights
+        sc_i = (w.profile * ev_i["profile_cost"] / problem.n_stations
+                + w.energy * station_weights(problem) * ev_i["power"] / problem.speed
+                + 1e3 * station_penalty(problem, ev_i))
+        use = sc_i < np.min(sc_a, axis=1)
+        choice[:, use] = interp[:, use]
+    return choice, runs
+
+
 def _initial_x(problem: Problem, u: np.ndarray) -> np.ndarray:
     """Full NLP start (scaled) from a 3 x n schedule: sinkages from the exact loads."""
     from planner.verify import evaluate
@@ -352,6 +499,8 @@ class ScheduleSolver:
     def __init__(self, problem: Problem):
         self.key = structure_key(problem)
         self.nlp = _build(self.key, _options(problem))
+        # The one-station NLP of the anchor multi-start belongs to the structure too.
+        self.station_solver = self if problem.n_stations == 1 else ScheduleSolver(station_problem(problem, 0))
 
     def _run(self, problem, x0, p, bnds, warm: WarmStart | None = None):
         lbx, ubx, lbg, ubg = bnds
@@ -386,14 +535,24 @@ class ScheduleSolver:
         if not runs or not runs[-1]["ok"]:
             grid = coarse_grid(problem)
             ev = grid_evaluation(problem, grid, exact=True)
-            for u in _starts(problem, grid, ev, max(problem.solver.multistart, 1)):
+            u0, anchor_runs = _anchor_start(problem, grid, ev, self.station_solver, progress)
+            runs += anchor_runs
+            starts = [u0] if u0 is not None else []
+            if u0 is None or problem.n_stations <= FULL_MULTISTART_MAX_N:
+                starts += _starts(problem, grid, ev, max(problem.solver.multistart, 1))
+            for u in starts:
                 runs.append(self._run(problem, _initial_x(problem, u), p, bnds))
+                runs[-1]["full"] = True
                 if progress:
                     print(f"  start {len(runs)}: {runs[-1]['status']} f = {runs[-1]['f']:.6g}", flush=True)
+                if problem.n_stations > FULL_MULTISTART_MAX_N and runs[-1]["ok"]:
+                    break
+        iters = sum(r["iter"] for r in runs)
+        n_runs = len(runs)
+        runs = [r for r in runs if r.get("full", True)]
         ok = [r for r in runs if r["ok"]]
         best = min(ok, key=lambda r: r["f"]) if ok else min(runs, key=lambda r: r["f"] if np.isfinite(r["f"]) else np.inf)
         report = self._verify(problem, best["x"])
-        iters = sum(r["iter"] for r in runs)
         # Exact-model back-off: tighten what the exact models found short, re-solve warm.
         rounds = 0
         while ok and not report.passed and rounds < BACKOFF_ROUNDS and _backoff_can_help(report):
@@ -406,14 +565,14 @@ class ScheduleSolver:
             ws = WarmStart(list(best["x"]), list(best["lam_x"]), list(best["lam_g"]), self.key.tag)
             r = self._run(problem, best["x"], p, bnds, ws)
             iters += r["iter"]
-            runs.append(r)
+            n_runs += 1
             if not r["ok"]:
                 break
             best = r
             report = self._verify(problem, best["x"])
         wall = time.perf_counter() - t0
         stats = SolverStats(iterations=iters, return_status=best["status"], wall_time=wall,
-                            objective=best["f"], multistart_runs=len(runs))
+                            objective=best["f"], multistart_runs=n_runs)
         ws = WarmStart(list(best["x"]), list(best["lam_x"]), list(best["lam_g"]), self.key.tag)
         if best["ok"] and report.passed:
             status, msg = "success", report.message()
