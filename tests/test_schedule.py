@@ -1,0 +1,168 @@
+"""Schedule NLP: reaches reachable targets, keeps traction on the exact models, reports infeasibility."""
+
+import dataclasses
+import json
+import math
+
+import numpy as np
+import pytest
+
+from dynamics import presets
+from dynamics.params import DEG
+from planner import targets
+from planner.problem import Constraints, Interval, Problem, SolverOptions, Target, Weights
+from planner.result import Result
+from planner.schedule import ScheduleSolver, schedule_objective, solve
+from planner.verify import evaluate, verify
+
+ROVER = presets.rover("k10-mini")
+Y = targets.lateral_grid(ROVER.wheel, points=41)
+X4 = (0.0, 0.01, 0.02, 0.03)
+#: A schedule point the exact models can dig on Toyoura sand with traction to spare.
+S_STAR, BETA_STAR, SD_STAR = 0.3, 20 * DEG, 0.6
+
+
+def base_problem(**kw) -> Problem:
+    args = dict(name="t", soil=presets.soil("toyoura"), rover=ROVER, trenching_wheel="rear-left", stations=X4,
+                speed=0.03, target=targets.depth_width_target(Y, X4, depth=0.01, width=0.06),
+                constraints=Constraints(traction_margin=0.5, slip_angle_t=Interval(0.0, 90 * DEG)),
+                solver=SolverOptions(multistart=3))
+    args.update(kw)
+    return Problem(**args)
+
+
+def reachable_problem(**kw) -> Problem:
+    """Target = the exact achieved profile at (S_STAR, BETA_STAR) at every station, full weight."""
+    p = base_problem(**kw)
+    n = p.n_stations
+    ev = evaluate(p, [S_STAR] * n, [BETA_STAR] * n, [SD_STAR] * n)
+    z = tuple(tuple(map(float, row)) for row in ev["z"])
+    return dataclasses.replace(p, target=Target(y=tuple(Y), z=z, weight=tuple(np.ones(len(Y))), kind="polyline"))
+
+
+@pytest.fixture(scope="module")
+def reachable():
+    p = reachable_problem()
+    return p, solve(p)
+
+
+def test_reaches_a_target_the_exact_models_can_dig(reachable):
+    p, r = reachable
+    assert r.status == "success", r.message
+    assert r.success and r.verification.worst_violation <= p.solver.verify_tol
+    errors = r.column("profile_error")
+    assert np.all(errors < 0.3e-3), errors                      # < 0.3 mm RMS on the exact model
+    depth = r.column("depth")
+    n = p.n_stations
+    assert np.allclose(depth, evaluate(p, [S_STAR] * n, [BETA_STAR] * n, [SD_STAR] * n)["depth"], atol=0.3e-3)
+
+
+def test_traction_margin_and_bounds_hold_on_the_exact_models(reachable):
+    p, r = reachable
+    assert np.all(r.column("traction_margin") >= -p.solver.verify_tol)
+    assert np.all(r.column("beta_t_deg") >= -1e-6) and np.all(r.column("beta_t_deg") <= 90 + 1e-6)
+    u = np.vstack([r.column("s_t"), r.column("beta_t_deg") * DEG, r.column("s_d")])
+    rep = verify(p, *u)
+    assert rep.passed and rep.groups["traction"] == 0.0
+    assert np.allclose(r.column("net_traction"), rep.evaluation["net_traction"])
+
+
+def test_result_is_json_and_round_trips(reachable):
+    _, r = reachable
+    d = json.loads(json.dumps(r.to_dict(), allow_nan=False))
+    for key in ("name", "status", "success", "message", "solver", "verification", "soil", "wheel", "rover",
+                "trenching_wheel", "stations", "profiles"):
+        assert key in d
+    assert set(d["solver"]) == {"iterations", "return_status", "wall_time", "objective", "multistart_runs"}
+    assert len(d["profiles"]["achieved"]) == len(X4) and len(d["profiles"]["achieved"][0]) == len(Y)
+    assert Result.from_dict(d).to_dict() == r.to_dict()
+
+
+def test_warm_start_reproduces_the_optimum_in_one_run(reachable):
+    p, r = reachable
+    r2 = ScheduleSolver(p).solve(p, warm_start=r.warm_start)
+    assert r2.status == "success"
+    assert r2.solver.multistart_runs == 1
+    assert r2.solver.iterations <= r.solver.iterations
+    assert r2.solver.objective == pytest.approx(r.solver.objective, rel=1e-5, abs=1e-8)
+
+
+def test_the_nlp_is_built_once_per_structure():
+    a = base_problem()
+    b = base_problem(target=targets.depth_width_target(Y, X4, depth=0.006, width=0.05),
+                     constraints=Constraints(traction_margin=1.0))
+    c = base_problem(stations=X4[:3], target=targets.depth_width_target(Y, X4[:3], depth=0.01, width=0.06))
+    assert ScheduleSolver(a).nlp is ScheduleSolver(b).nlp
+    assert ScheduleSolver(a).nlp is not ScheduleSolver(c).nlp
+    with pytest.raises(ValueError, match="structure"):
+        ScheduleSolver(a).solve(c)
+
+
+def test_a_higher_traction_margin_never_lowers_the_objective():
+    lo = solve(base_problem(constraints=Constraints(traction_margin=0.2, slip_angle_t=Interval(0, 90 * DEG))))
+    hi = solve(base_problem(constraints=Constraints(traction_margin=2.0, slip_angle_t=Interval(0, 90 * DEG))))
+    assert lo.success and hi.success, (lo.message, hi.message)
+    assert hi.solver.objective >= lo.solver.objective - 1e-6
+    assert np.all(hi.column("traction_margin") >= -1e-3)
+    assert np.all(hi.column("net_traction") >= 2.0 - 1e-3)
+
+
+def test_rate_limits_hold_along_a_depth_ramp():
+    x = tuple(np.linspace(0.0, 0.06, 7))
+    limit = 30 * DEG                                                    # rad/s; dt = 0.33 s
+    p = base_problem(stations=x, target=targets.ramp_target(Y, x, depth_start=0.004, depth_end=0.013, width=0.06),
+                     constraints=Constraints(traction_margin=0.5, slip_angle_t=Interval(0, 90 * DEG),
+                                             rate_slip_angle_t=limit, rate_slip_ratio_t=0.5),
+                     weights=Weights(profile=1.0, smoothness=1e-3))
+    r = solve(p)
+    assert r.status == "success", r.message
+    dt = np.diff(p.t)
+    assert np.all(np.abs(np.diff(r.column("beta_t_deg") * DEG)) / dt <= limit * (1 + 1e-6))
+    assert np.all(np.abs(np.diff(r.column("s_t"))) / dt <= 0.5 * (1 + 1e-6))
+    # the trench follows the ramp: deeper at the end than at the start
+    assert r.column("depth")[-1] > r.column("depth")[0] + 2e-3
+
+
+def test_paper_soil_cannot_keep_traction_and_says_why():
+    # Seed paper Table I soil under 10 N per wheel: every wheel's pull is negative (notes).
+    p = base_problem(soil=presets.soil("icra2019"), constraints=Constraints(traction_margin=0.0))
+    r = solve(p)
+    assert r.status == "infeasible" and not r.success
+    assert r.message.startswith("traction: best achievable net traction -")
+    assert "driving wheels can pull at most" in r.message and " N" in r.message
+
+
+def test_fixed_sinkage_testbed_digs_at_the_fixed_sinkage():
+    # The paper's testbed: the carriage holds the wheel at 15 mm and drives it (no traction constraint).
+    p = base_problem(soil=presets.soil("icra2019"), sinkage_mode="fixed", fixed_sinkage=0.015,
+                     constraints=Constraints(enforce_traction=False, slip_angle_t=Interval(0, 90 * DEG)),
+                     target=targets.depth_width_target(Y, X4, depth=0.012, width=0.07))
+    r = solve(p)
+    assert r.status == "success", r.message
+    assert np.allclose(r.column("sinkage"), 0.015)
+    assert np.all(r.column("depth") <= 0.015 + 1e-6)
+    assert np.all(r.column("profile_error") < 4e-3)
+
+
+def test_an_impossible_fixed_sinkage_is_infeasible_without_a_solve():
+    p = base_problem(sinkage_mode="fixed", fixed_sinkage=0.02,
+                     constraints=Constraints(enforce_traction=False, max_sinkage=0.01))
+    r = solve(p)
+    assert r.status == "infeasible" and r.message.startswith("sinkage:")
+    assert r.solver.multistart_runs == 0
+
+
+def test_more_starts_never_worsen_the_objective():
+    p = base_problem(target=targets.one_side_target(Y, X4, depth=0.01, width=0.05, pile_side="right"))
+    one = solve(dataclasses.replace(p, solver=SolverOptions(multistart=1)))
+    many = solve(dataclasses.replace(p, solver=SolverOptions(multistart=5)))
+    assert one.success and many.success
+    assert many.solver.objective <= one.solver.objective + 1e-6
+
+
+def test_schedule_objective_is_the_nlp_objective(reachable):
+    p, r = reachable
+    u = np.vstack([r.column("s_t"), r.column("beta_t_deg") * DEG, r.column("s_d")])
+    j = schedule_objective(p, *u)
+    assert j["objective"] == pytest.approx(r.solver.objective, rel=1e-4, abs=1e-6)
+    assert math.isfinite(schedule_objective(p, *u, exact=True)["objective"])
