@@ -25,8 +25,9 @@ Reading of the garbled text (choices, see docs/wheel.md):
   h_B = r (1 - sin phi), inside the valid range (0, 2 r) for every preset
   (0.40 r to 0.53 r), and B changes sign beyond it. The face is therefore
   measured the other way (a rake leaning back from the vertical), which makes
-  every denominator positive: B is finite, non-negative and increasing in
-  h_B over the whole range (0, 2 r).
+  every denominator positive: B is finite and non-negative over the whole
+  range (0, 2 r), and increasing in h_B up to at least 1.6 r for every
+  preset (beyond, the cohesion term fades as a -> 90 deg).
 * Bulldozing depth h_B = sinkage (the dissertation's h - (R0 - r0) is for its
   screw unit; a wheel's rim reaches h_B = z0 below the surface).
 

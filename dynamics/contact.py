@@ -61,9 +61,18 @@ def shear_radius(wheel: Wheel) -> float:
     return wheel.radius + wheel.grouser_height
 
 
+def _acos_one_minus(scale: float, sinkage, radius: float):
+    """acos(1 - scale z0 / r) = 2 asin(sqrt(scale / 2) sqrt(z0 / r)) [rad].
+
+    Exact where 1 - scale z0 / r rounds to 1, and with sqrt(scale) taken on the
+    float the derivative stays finite for every z0 > 0 however small scale is.
+    """
+    return 2 * ca.asin(((0.5 * scale) ** 0.5) * ca.sqrt(sinkage / radius))
+
+
 def entry_angle(wheel: Wheel, sinkage):
     """theta_1 = acos(1 - z0 / r) [rad] (Wong & Reece 1967)."""
-    return ca.acos(1 - sinkage / wheel.radius)
+    return _acos_one_minus(1.0, sinkage, wheel.radius)
 
 
 def exit_angle(soil: Soil, wheel: Wheel, sinkage):
@@ -74,7 +83,7 @@ def exit_angle(soil: Soil, wheel: Wheel, sinkage):
     """
     if soil.rebound_ratio == 0:
         return 0.0 * sinkage
-    return -ca.acos(1 - soil.rebound_ratio * sinkage / wheel.radius)
+    return -_acos_one_minus(soil.rebound_ratio, sinkage, wheel.radius)
 
 
 def peak_angle(soil: Soil, theta_1, slip_ratio, ops: Ops):

@@ -53,7 +53,7 @@ def newton_sinkage(fz: ca.Function, wheel: Wheel, load, slip_ratio, slip_angle, 
     """
     log_max = math.log(MAX_SINKAGE_FRACTION * wheel.diameter)
     log_w = ca.log(load)
-    ell = ca.log(start)
+    ell = ops.min(ca.log(start), log_max, 1e-3)
     for _ in range(steps):
         z = ca.exp(ell)
         f, df = fz(z, slip_ratio, slip_angle)
