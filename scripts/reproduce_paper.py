@@ -1,0 +1,291 @@
+#!/usr/bin/env python
+"""Reproduce Figs. 7, 8 and 9 of Pavlov & Johnson (ICRA 2019) with dynamics.trench and dynamics.wheel.
+
+Writes docs/figures/trench_fig7.png, trench_fig8.png, trench_fig9a.png, trench_fig9b.png,
+prints the numbers behind the paper's insights (Sec. IV) and the smooth-vs-exact deviation table,
+and writes both into docs/trench.md between the markers
+``<!-- reproduce_paper:begin -->`` and ``<!-- reproduce_paper:end -->``.
+
+Usage: python scripts/reproduce_paper.py [--out docs] [--quick]
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import sys
+from pathlib import Path
+
+import numpy as np
+
+os.environ.setdefault("MPLBACKEND", "Agg")
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+import matplotlib  # noqa: E402
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+from matplotlib.colors import ListedColormap  # noqa: E402
+
+from dynamics.branching import Ops  # noqa: E402
+from dynamics.params import DEG  # noqa: E402
+from dynamics.presets import soil, wheel  # noqa: E402
+from dynamics.trench import classify_shape, evaluate_trench, trench_profile  # noqa: E402
+from dynamics.trench_flow import HIGH_SPLIT_ANGLE, LOW_ANGLE  # noqa: E402
+from dynamics.wheel import evaluate_wheel  # noqa: E402
+from planner.commands.profile import draw_cross_section  # noqa: E402
+from planner.io import atomic_savefig, atomic_write_text  # noqa: E402
+
+SOIL, WHEEL = soil("icra2019"), wheel("k10-mini")
+LOAD = 10.0  # N, Fig. 9
+SHAPES = ("pointed", "flat", "stepped")
+BEGIN, END = "<!-- reproduce_paper:begin -->", "<!-- reproduce_paper:end -->"
+
+
+def tractive_effort(w: dict, beta: np.ndarray) -> np.ndarray:
+    """Force [N] the trenching wheel needs along its direction of travel (its resistance, Fig. 9b).
+
+    The soil force on the wheel resolved on the travel direction is
+    Fx cos(beta) - Fy sin(beta) - bulldozing cos(beta) (Fx along the heading,
+    Fy along the axle positive to the wheel's right, bulldozing against the
+    heading); the effort is its negative.
+    """
+    return -(w["Fx"] * np.cos(beta) - w["Fy"] * np.sin(beta) - w["bulldozing"] * np.cos(beta))
+
+
+# -- Fig. 7 -----------------------------------------------------------------------------
+
+
+def fig7(out: Path) -> list[str]:
+    nominal = dict(h0=0.012, s=0.0, beta=45.0)
+    variations = [
+        ("sinkage h0", "h0", [0.006, 0.012, 0.018, 0.024], lambda v: f"h0 = {v * 1e3:.0f} mm"),
+        ("slip angle", "beta", [0.0, 22.5, 45.0, 67.5, 90.0], lambda v: f"beta = {v:g} deg"),
+        ("slip ratio", "s", [-0.5, 0.0, 0.5, 0.9], lambda v: f"s = {v:g}"),
+    ]
+    fig, axes = plt.subplots(2, 2, figsize=(12, 6.5))
+    lines = []
+    p = trench_profile(SOIL, WHEEL, nominal["h0"], nominal["s"], nominal["beta"] * DEG)
+    draw_cross_section(axes[0, 0], p, WHEEL, nominal["h0"], nominal["beta"] * DEG, label="nominal")
+    axes[0, 0].set_title("nominal: h0 = 12 mm, beta = 45 deg, s = 0", fontsize=9)
+    axes[0, 0].legend(fontsize=7)
+    lines.append(f"nominal: {p.shape}, depth {p.depth * 1e3:.2f} mm, width {p.width * 1e3:.1f} mm")
+    colors = plt.cm.viridis(np.linspace(0, 0.9, 5))
+    for ax, (title, key, values, fmt) in zip(axes.ravel()[1:], variations):
+        for c, v in zip(colors, values):
+            x = dict(nominal, **{key: v})
+            q = trench_profile(SOIL, WHEEL, x["h0"], x["s"], x["beta"] * DEG)
+            draw_cross_section(ax, q, WHEEL, x["h0"], x["beta"] * DEG, label=fmt(v), color=c, outline=False)
+            lines.append(f"{fmt(v)}: {q.shape}, depth {q.depth * 1e3:.2f} mm, piles L/R "
+                         f"{q.pile_left * 1e3:.1f}/{q.pile_right * 1e3:.1f} mm, width {q.width * 1e3:.1f} mm")
+        ax.set_title(f"varying {title}", fontsize=9)
+        ax.legend(fontsize=7)
+    fig.suptitle("Fig. 7: trench cross-sections (seen from behind; wheel turned right)", fontsize=10)
+    fig.tight_layout()
+    atomic_savefig(fig, out / "trench_fig7.png")
+    plt.close(fig)
+    return lines
+
+
+# -- Fig. 8 -----------------------------------------------------------------------------
+
+
+def fig8(out: Path, n: int) -> list[str]:
+    h0 = 0.010
+    s = np.linspace(-1.0, 0.95, n)
+    beta = np.linspace(0.0, 90.0, n + 11)
+    S, B = np.meshgrid(s, beta, indexing="ij")
+    r = evaluate_trench(SOIL, WHEEL, sinkage=h0, slip_ratio=S.ravel(), slip_angle=B.ravel() * DEG, y_grid=())
+    shape = np.array([SHAPES.index(classify_shape(p, q)) for p, q in zip(r["bottom_width"], r["step_width"])])
+    shape = shape.reshape(S.shape)
+    fig, ax = plt.subplots(figsize=(6.5, 4.5))
+    cmap = ListedColormap(["#4c72b0", "#dd8452", "#55a868"])
+    ax.pcolormesh(B, S, shape, cmap=cmap, vmin=-0.5, vmax=2.5, shading="nearest")
+    for i, name in enumerate(SHAPES):
+        ax.plot([], [], "s", color=cmap(i), label=name)
+    high = math.degrees(math.atan2(WHEEL.width, 2 * math.sqrt(2 * WHEEL.radius * h0 - h0 * h0)))
+    for b in (LOW_ANGLE / DEG, high, HIGH_SPLIT_ANGLE / DEG):
+        ax.axvline(b, color="k", lw=0.6, ls=":")
+    ax.set_xlabel("slip angle beta [deg]")
+    ax.set_ylabel("slip ratio s")
+    ax.set_title("Fig. 8: trench shape at h0 = 10 mm (flat: p3 > 0, stepped: q > 0)", fontsize=9)
+    ax.legend(loc="lower right", fontsize=8)
+    atomic_savefig(fig, out / "trench_fig8.png")
+    plt.close(fig)
+    frac = {name: float(np.mean(shape == i)) for i, name in enumerate(SHAPES)}
+    stepped_b = B[shape == 2]
+    return [f"shares of the (s, beta) grid: " + ", ".join(f"{k} {v:.0%}" for k, v in frac.items()),
+            f"stepped trenches for beta in [{stepped_b.min():.1f}, {stepped_b.max():.1f}] deg "
+            f"(regime boundaries: 10 deg, corners aligned at {high:.1f} deg, 80 deg)"]
+
+
+# -- Fig. 9 -----------------------------------------------------------------------------
+
+
+def fig9(out: Path, n: int) -> tuple[list[str], dict]:
+    s = np.linspace(-0.9, 0.9, n)
+    beta = np.linspace(0.0, 90.0, 2 * n - 1)
+    S, B = np.meshgrid(s, beta, indexing="ij")
+    w = evaluate_wheel(SOIL, WHEEL, slip_ratio=S, slip_angle=B * DEG, load=LOAD)
+    h0 = w["sinkage"]
+    r = evaluate_trench(SOIL, WHEEL, sinkage=h0.ravel(), slip_ratio=S.ravel(), slip_angle=B.ravel() * DEG,
+                        y_grid=())
+    depth = r["depth"].reshape(S.shape)
+    effort = tractive_effort(w, B * DEG)
+
+    fig, axes = plt.subplots(1, 3, figsize=(15, 4.2))
+    for ax, data, title, lo in ((axes[0], h0, f"sinkage h0 under {LOAD:g} N [mm]", float(h0.min())),
+                                (axes[1], depth, "maximum trench depth [mm]", 0.0)):
+        im = ax.pcolormesh(B, S, data * 1e3, shading="nearest", cmap="copper_r", vmin=lo * 1e3,
+                           vmax=float(h0.max()) * 1e3)
+        fig.colorbar(im, ax=ax)
+        ax.set_xlabel("slip angle beta [deg]")
+        ax.set_ylabel("slip ratio s")
+        ax.set_title(title, fontsize=9)
+    axes[1].contour(B, S, (h0 - depth) * 1e3, levels=[0.01], colors="w", linewidths=0.8)
+    colors = plt.cm.viridis(np.linspace(0, 0.9, 4))
+    for c, sv in zip(colors, (-0.5, 0.0, 0.5, 0.9)):
+        i = int(np.argmin(np.abs(s - sv)))
+        axes[2].plot(beta, -depth[i] * 1e3, color=c, label=f"depth, s = {s[i]:+.2f}")
+        axes[2].plot(beta, -h0[i] * 1e3, color=c, ls="--", lw=0.8)
+    axes[2].set_xlabel("slip angle beta [deg]")
+    axes[2].set_ylabel("-depth (solid), -sinkage (dashed) [mm]")
+    axes[2].legend(fontsize=7)
+    axes[2].set_title("deeper is lower, as in the paper", fontsize=9)
+    fig.suptitle(f"Fig. 9a: sinkage and trench depth over (s, beta); white line: flat bottom at h0 "
+                 f"(the surfaces meet)", fontsize=10)
+    fig.tight_layout()
+    atomic_savefig(fig, out / "trench_fig9a.png")
+    plt.close(fig)
+
+    fig = plt.figure(figsize=(7.5, 5.5))
+    ax = fig.add_subplot(projection="3d")
+    ax.plot_surface(B, S, effort, cmap="viridis")
+    ax.set_xlabel("slip angle [deg]")
+    ax.set_ylabel("slip ratio")
+    ax.set_zlabel("tractive effort [N]")
+    ax.set_title("Fig. 9b: force the trenching wheel needs along its travel", fontsize=9)
+    atomic_savefig(fig, out / "trench_fig9b.png")
+    plt.close(fig)
+
+    best_beta = beta[np.argmax(depth, axis=1)]
+    in_5060 = float(np.mean((best_beta >= 50) & (best_beta <= 60)))
+    in_4070 = float(np.mean((best_beta >= 40) & (best_beta <= 70)))
+    i, j = np.unravel_index(np.argmax(h0), h0.shape)
+    k, m = np.unravel_index(np.argmax(depth), depth.shape)
+    corr = float(np.corrcoef(depth.ravel(), effort.ravel())[0, 1])
+    deep = depth >= 0.95 * depth.max()
+    lines = [
+        "argmax-beta of trench depth per slip ratio: "
+        + ", ".join(f"s={sv:+.2f}: {bv:.0f}" for sv, bv in zip(s, best_beta)),
+        f"share of slip ratios whose deepest trench is at beta in [50, 60] deg: {in_5060:.0%}; "
+        f"in [40, 70] deg: {in_4070:.0%}",
+        f"deepest sinkage {h0[i, j] * 1e3:.2f} mm at beta = {beta[j]:.0f} deg, s = {s[i]:+.2f}; "
+        f"at beta = 0 the sinkage is the largest for {np.mean(np.argmax(h0, axis=1) == 0):.0%} of slip ratios",
+        f"deepest trench {depth[k, m] * 1e3:.2f} mm at beta = {beta[m]:.0f} deg, s = {s[k]:+.2f} "
+        f"(sinkage there {h0[k, m] * 1e3:.2f} mm); tractive effort there {effort[k, m]:.2f} N",
+        f"tractive effort over the grid: {effort.min():.2f} .. {effort.max():.2f} N; over the trenches within "
+        f"5% of the deepest: {effort[deep].min():.2f} .. {effort[deep].max():.2f} N",
+        f"Pearson correlation of trench depth with tractive effort: {corr:+.2f}",
+    ]
+    for h in (0.010, 0.015, 0.020, 0.025):
+        rh = evaluate_trench(SOIL, WHEEL, sinkage=h, slip_ratio=S.ravel(), slip_angle=B.ravel() * DEG, y_grid=())
+        dh = rh["depth"].reshape(S.shape)
+        full = B[dh >= h * (1 - 1e-9)]
+        lines.append(f"fixed sinkage h0 = {h * 1e3:.0f} mm (soil-flow model alone): depth reaches h0 "
+                     f"for beta in [{full.min():.0f}, {full.max():.0f}] deg (centre {0.5 * (full.min() + full.max()):.0f} deg) "
+                     f"somewhere in s; the depth is flat in beta there, so argmax picks the band's low end")
+    i0 = int(np.argmin(np.abs(s)))
+    plateau_drop = float(np.interp(45.0, beta, depth[i0]) - np.interp(60.0, beta, depth[i0]))
+    stats = dict(plateau_drop=plateau_drop, in_5060=in_5060, in_4070=in_4070, corr=corr, best_beta=best_beta, s=s,
+                 sink_beta=beta[j], effort_deep_min=effort[deep].min(), effort_range=(effort.min(), effort.max()))
+    return lines, stats
+
+
+# -- smooth vs exact ---------------------------------------------------------------------------
+
+
+def deviation_table(n: int) -> list[str]:
+    """Mean |z_smooth - z_exact| over the disturbed width, Table I wheel, h0 in [5, 25] mm."""
+    rng = np.random.default_rng(0)
+    h0 = rng.uniform(0.005, 0.025, n)
+    s = rng.uniform(-1.0, 0.95, n)
+    beta = rng.uniform(-90.0, 90.0, n) * DEG
+    grid = np.linspace(-0.2, 0.2, 801)
+    high = np.arctan2(WHEEL.width, 2 * np.sqrt(2 * WHEEL.radius * h0 - h0 * h0))
+    a = np.abs(beta)
+    dist = np.min(np.abs(np.stack([a - LOW_ANGLE, a - HIGH_SPLIT_ANGLE, a - high])), axis=0) / DEG
+    ex = evaluate_trench(SOIL, WHEEL, sinkage=h0, slip_ratio=s, slip_angle=beta, y_grid=grid)
+    inside = (grid >= ex["y_vertices"][:, :1]) & (grid <= ex["y_vertices"][:, -1:])
+    rows = ["| sharpness | distance to a beta boundary | points | mean [mm] | 95th pct [mm] | max [mm] | "
+            "max depth error [mm] |", "|---|---|---|---|---|---|---|"]
+    for k in (1.0, 2.0, 4.0):
+        sm = evaluate_trench(SOIL, WHEEL, sinkage=h0, slip_ratio=s, slip_angle=beta, y_grid=grid,
+                             ops=Ops.smooth(k))
+        dev = (np.abs(sm["z"] - ex["z"]) * inside).sum(axis=1) / inside.sum(axis=1) * 1e3
+        ddepth = np.abs(sm["depth"] - ex["depth"]) * 1e3
+        for lo, hi, label in ((3, 1e9, ">= 3 deg"), (1, 3, "1-3 deg"), (0, 1, "< 1 deg")):
+            sel = (dist >= lo) & (dist < hi)
+            rows.append(f"| {k:g} | {label} | {sel.sum()} | {dev[sel].mean():.3f} | "
+                        f"{np.percentile(dev[sel], 95):.3f} | {dev[sel].max():.3f} | {ddepth[sel].max():.3f} |")
+    return rows
+
+
+def write_doc(doc: Path, text: str) -> None:
+    old = doc.read_text() if doc.exists() else f"# Trench model\n\n{BEGIN}\n{END}\n"
+    if BEGIN not in old:
+        old = old.rstrip() + f"\n\n{BEGIN}\n{END}\n"
+    head, rest = old.split(BEGIN, 1)
+    tail = rest.split(END, 1)[1] if END in rest else ""
+    atomic_write_text(doc, head + BEGIN + "\n" + text + "\n" + END + tail)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--out", default=str(ROOT / "docs"), help="docs folder (figures go to OUT/figures)")
+    ap.add_argument("--quick", action="store_true", help="coarser grids (for a smoke run)")
+    args = ap.parse_args(argv)
+    out = Path(args.out)
+    figs = out / "figures"
+    n = 13 if args.quick else 37
+
+    sections = [("Fig. 7 (effect of each parameter)", fig7(figs)), ("Fig. 8 (shape phase plot)", fig8(figs, n))]
+    lines9, st = fig9(figs, n)
+    sections.append((f"Fig. 9 ({LOAD:g} N load, wheel model closed-form)", lines9))
+    table = deviation_table(600 if args.quick else 4000)
+
+    verdict = [
+        f"- *Deepest trenches near beta = 50-60 deg for almost all slip ratios*: "
+        f"{'holds' if st['in_5060'] >= 0.8 else 'does not hold as stated'} here: under {LOAD:g} N "
+        f"{st['in_5060']:.0%} of slip ratios have their deepest trench in [50, 60] deg "
+        f"({st['in_4070']:.0%} in [40, 70] deg; median {np.median(st['best_beta']):.0f} deg). "
+        f"Beyond the corner-alignment angle (about 40 deg at this sinkage) the trench is flat at the "
+        f"sinkage, and our wheel model's sinkage falls slowly with beta, so the deepest trench sits where "
+        f"the flat bottom first appears (a plateau: the depth at 45 deg exceeds that at 60 deg by only "
+        f"{st['plateau_drop'] * 1e3:.2f} mm at s = 0). At 25 mm sinkage the soil-flow model alone reaches full "
+        f"depth on a band centred near 55 deg (fixed-sinkage lines below).",
+        f"- *Deepest sinkage near beta = 0*: {'holds' if st['sink_beta'] <= 10 else 'does not hold'} "
+        f"(largest sinkage at beta = {st['sink_beta']:.0f} deg).",
+        f"- *A deep trench does not need a large tractive effort*: trenches within 5% of the deepest need "
+        f"from {st['effort_deep_min']:.2f} N, while the effort spans {st['effort_range'][0]:.2f} .. "
+        f"{st['effort_range'][1]:.2f} N; correlation of depth with effort {st['corr']:+.2f} "
+        f"({'holds' if st['effort_deep_min'] < 0.5 * st['effort_range'][1] else 'does not hold'}).",
+    ]
+    text = ["## Paper figures reproduced (generated by `scripts/reproduce_paper.py`)", "",
+            "![Fig. 7](figures/trench_fig7.png)", "![Fig. 8](figures/trench_fig8.png)",
+            "![Fig. 9a](figures/trench_fig9a.png)", "![Fig. 9b](figures/trench_fig9b.png)", "",
+            "### The paper's insights in this implementation", "", *verdict, ""]
+    for title, lines in sections:
+        text += [f"### {title}", "", *[f"- {ln}" for ln in lines], ""]
+    text += ["### Smooth vs exact: mean |dz| over the disturbed width (Table I wheel, h0 in [5, 25] mm, "
+             "s in [-1, 0.95], beta in [-90, 90] deg, random sample)", "", *table]
+    body = "\n".join(text)
+    print(body)
+    write_doc(out / "trench.md", body)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
