@@ -72,6 +72,10 @@ BACKOFF_ROUNDS = 3
 MAX_ANCHORS = 5
 #: Up to this many stations the full NLP is also started from the coarse-grid schedules.
 FULL_MULTISTART_MAX_N = 0
+#: Iteration limit of the one-station anchor NLPs (they converge in ~10-30 when feasible).
+STATION_MAX_ITER = 150
+#: (s_t, beta_t, s_d) points of the exact grid that certifies station-local infeasibility.
+DIAGNOSIS_GRID = (21, 19, 11)
 #: Smallest sinkage a variable may take [m].
 MIN_SINKAGE = 1e-4
 
@@ -500,7 +504,12 @@ class ScheduleSolver:
         self.key = structure_key(problem)
         self.nlp = _build(self.key, _options(problem))
         # The one-station NLP of the anchor multi-start belongs to the structure too.
-        self.station_solver = self if problem.n_stations == 1 else ScheduleSolver(station_problem(problem, 0))
+        if problem.n_stations == 1 and problem.solver.max_iter <= STATION_MAX_ITER:
+            self.station_solver = self
+        else:
+            sp = station_problem(problem, 0)
+            self.station_solver = ScheduleSolver(dataclasses.replace(
+                sp, solver=dataclasses.replace(sp.solver, max_iter=min(sp.solver.max_iter, STATION_MAX_ITER))))
 
     def _run(self, problem, x0, p, bnds, warm: WarmStart | None = None):
         lbx, ubx, lbg, ubg = bnds
@@ -537,6 +546,19 @@ class ScheduleSolver:
             ev = grid_evaluation(problem, grid, exact=True)
             u0, anchor_runs = _anchor_start(problem, grid, ev, self.station_solver, progress)
             runs += anchor_runs
+            if u0 is None:
+                # No anchor station could be solved alone. Station-local limits are the
+                # same at every station, so a fine exact grid can certify infeasibility.
+                fine = coarse_grid(problem, *DIAGNOSIS_GRID)
+                ev_f = grid_evaluation(problem, fine, exact=True)
+                limits = station_limits(problem, fine, ev_f)
+                if limits:
+                    j = int(np.argmin(station_penalty(problem, ev_f)))
+                    u = np.repeat(fine[:, j:j + 1], problem.n_stations, axis=1)
+                    rep = verify(problem, *u)
+                    stats = SolverStats(sum(r["iter"] for r in runs), runs[-1]["status"] if runs else "not-run",
+                                        time.perf_counter() - t0, math.nan, len(runs))
+                    return _result(problem, "infeasible", "; ".join(limits), u, rep, stats)
             starts = [u0] if u0 is not None else []
             if u0 is None or problem.n_stations <= FULL_MULTISTART_MAX_N:
                 starts += _starts(problem, grid, ev, max(problem.solver.multistart, 1))
@@ -580,11 +602,8 @@ class ScheduleSolver:
                 msg += f" after {rounds} back-off round(s)"
         elif best["ok"]:
             status, msg = "verification-failed", report.message()
-        elif _infeasible(best["status"]):
-            if ev is None:
-                grid = coarse_grid(problem)
-                ev = grid_evaluation(problem, grid, exact=True)
-            status, msg = "infeasible", diagnose(problem, grid, ev, report)
+        elif _infeasible(best["status"]) or station_limits_fine(problem):
+            status, msg = "infeasible", diagnose(problem, report)
         else:
             status = "not-converged"
             msg = f"IPOPT returned {best['status']} after {best['iter']} iterations; {report.message()}"
@@ -620,12 +639,11 @@ def _precheck(problem: Problem) -> str:
     return ""
 
 
-def diagnose(problem: Problem, grid: np.ndarray, ev: dict, report: VerificationReport | None) -> str:
-    """Name the violated constraint group of an infeasible problem and by how much (exact grid).
+def station_limits(problem: Problem, grid: np.ndarray, ev: dict) -> list[str]:
+    """Constraint groups no grid point meets even alone, with the best value reached (exact models).
 
-    Station-local limits first: the best value each group can reach at any grid
-    point; if every group is reachable alone, the groups cannot be met together
-    (or with the rate limits), and the NLP's last point names the worst group.
+    Station-local limits (traction, lateral, torque, sinkage) are the same at
+    every station: the physics does not depend on the target.
     """
     c = problem.constraints
     parts = []
@@ -635,12 +653,13 @@ def diagnose(problem: Problem, grid: np.ndarray, ev: dict, report: VerificationR
         if t < c.traction_margin:
             parts.append(
                 f"traction: best achievable net traction {t:.3g} N < margin {c.traction_margin:.3g} N at every "
-                f"station (best at s_t {grid[0, best]:.2f}, beta_t {grid[1, best] / DEG:.0f} deg, s_d "
+                f"station (at s_t {grid[0, best]:.2f}, beta_t {grid[1, best] / DEG:.0f} deg, s_d "
                 f"{grid[2, best]:.2f}); driving wheels can pull at most {np.nanmax(ev['driving_pull']):.3g} N "
                 f"against at least {np.nanmin(ev['trenching_resistance']):.3g} N trenching resistance")
         lat = np.nanmax(ev["lateral_margin"])
         if lat < 0:
-            parts.append(f"lateral: side force exceeds the driving wheels' grip by at least {-lat:.3g} N")
+            parts.append(f"lateral: the trenching wheel's side force exceeds the driving wheels' grip by at "
+                         f"least {-lat:.3g} N")
     if math.isfinite(c.max_torque):
         tq = np.nanmin(np.maximum.reduce([np.abs(ev["torque_t"]), np.abs(ev["torque_df"]), np.abs(ev["torque_dr"])]))
         if tq > c.max_torque:
@@ -650,17 +669,30 @@ def diagnose(problem: Problem, grid: np.ndarray, ev: dict, report: VerificationR
         if z > c.max_sinkage:
             parts.append(f"sinkage: smallest achievable sinkage {z * 1e3:.3g} mm > max_sinkage "
                          f"{c.max_sinkage * 1e3:.3g} mm")
-    if not parts:
-        pen = station_penalty(problem, ev)
-        if np.all(pen > 0):
-            parts.append("no grid point meets traction, lateral, torque and sinkage limits together "
-                         f"(least total violation {np.min(pen):.3g})")
-        elif report is not None and not report.passed:
-            parts.append(f"constraints cannot be met together with the rate limits; at IPOPT's last point "
-                         f"{report.message()}")
-        else:
-            parts.append("IPOPT found no feasible point although the exact grid has one; try more multistart")
-    return "; ".join(parts)
+    if not parts and np.all(station_penalty(problem, ev) > 0):
+        parts.append("traction, lateral, torque and sinkage limits: no grid point meets them together "
+                     f"(least total violation {np.min(station_penalty(problem, ev)):.3g})")
+    return parts
+
+
+def station_limits_fine(problem: Problem) -> list[str]:
+    fine = coarse_grid(problem, *DIAGNOSIS_GRID)
+    return station_limits(problem, fine, grid_evaluation(problem, fine, exact=True))
+
+
+def diagnose(problem: Problem, report: VerificationReport | None) -> str:
+    """Name the violated constraint group of an infeasible problem and by how much.
+
+    Station-local limits first (a fine exact grid); if each is reachable, the
+    groups cannot be met together with the rate limits, and the NLP's last
+    point names the worst group.
+    """
+    parts = station_limits_fine(problem)
+    if parts:
+        return "; ".join(parts)
+    if report is not None and not report.passed:
+        return f"rates: the constraints cannot be met together with the rate limits; at IPOPT's last point {report.message()}"
+    return "IPOPT found no feasible point although the exact grid has one; try more multistart"
 
 
 def _result(problem: Problem, status: str, message: str, u, report: VerificationReport | None,
@@ -720,4 +752,4 @@ def solve(problem: Problem, *, warm_start: WarmStart | None = None, progress: bo
 
 
 __all__ = ["ScheduleSolver", "solve", "WarmStart", "StructureKey", "structure_key", "coarse_grid",
-           "grid_evaluation", "station_objective", "schedule_objective", "objective_terms_function", "station_penalty", "diagnose", "Z_SCALE"]
+           "grid_evaluation", "station_objective", "schedule_objective", "objective_terms_function", "station_penalty", "station_limits", "diagnose", "Z_SCALE"]
