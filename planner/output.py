@@ -73,11 +73,10 @@ def read_result(path: str | Path) -> Result:
 
 
 def summary_line(result: Result) -> str:
-    """One line for the terminal: status, solver statistics, exact-model verification."""
-    v, st = result.verification, result.solver
-    worst = f"worst exact-model violation {v.worst_violation:.3g}" + (f" ({v.worst_group})" if v.worst_group else "")
-    return (f"{result.name}: {result.status} -- {result.message} [{st.return_status}, {st.iterations} iterations, "
-            f"{st.multistart_runs} start(s), {st.wall_time:.2f} s; {worst}, tolerance {v.tolerance:g}]")
+    """One line for the terminal: name, status, why, and the solver statistics."""
+    st = result.solver
+    return (f"{result.name}: {result.status} -- {result.message} [{st.return_status}, {st.iterations} "
+            f"iterations, {st.multistart_runs} start(s), {st.wall_time:.2f} s]")
 
 
 def solve_spec_file(spec_path: str | Path, out_dir: str | Path, *, progress: bool = False,

@@ -151,7 +151,7 @@ def plot_sections(result: Result, stations: Sequence[int] | None = None):
         ax.plot(y, zt, "k--", lw=1.4, label="target")
         ax.plot(y, za, "-", color="tab:brown", lw=1.8, label="achieved (exact model)")
         ax.set_ylim(zmin - 1, zmax + 1)
-        ax.set_title(f"x = {st.x:.3g} m: s_t = {st.s_t:.2f}, beta_t = {st.beta_t_deg:.0f} deg, "
+        ax.set_title(f"x = {st.x:.3g} m: s_t = {st.s_t:.2f}, beta_t = {round(st.beta_t_deg)} deg, "
                      f"{st.shape}, rms err {st.profile_error * MM:.2f} mm", fontsize=8)
         ax.set_xlabel("lateral position y [mm] (right of travel +)")
         ax.grid(alpha=0.3)
