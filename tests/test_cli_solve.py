@@ -116,3 +116,27 @@ def test_missing_spec_and_missing_result_exit_2(tmp_path, capsys):
     assert "no such result file" in capsys.readouterr().err
     assert main(["solve", str(tmp_path / "nope.yaml")]) == 2  # --out is required
     assert "--out" in capsys.readouterr().err
+
+
+PROBLEMS = __import__("pathlib").Path(__file__).resolve().parents[1] / "problems"
+
+
+def test_shipped_infeasible_spec_reports_infeasibility(tmp_path):
+    from planner.output import solve_spec_file
+
+    result, _ = solve_spec_file(PROBLEMS / "infeasible.yaml", tmp_path, plots=False)
+    assert result.status == "infeasible" and not result.success
+    assert result.message.startswith("traction")
+    assert max(s.traction_margin for s in result.stations) < 0
+
+
+def test_shipped_main_job_spec_digs_its_10_mm_trench(tmp_path):
+    from planner.output import solve_spec_file
+
+    result, paths = solve_spec_file(PROBLEMS / "k10-rear.yaml", tmp_path, plots=False)
+    assert result.success, result.message
+    margin_needed = 0.05 * 4.0 * 10.0  # 5 % of the K10 mini's 40 N weight
+    for s in result.stations:
+        assert s.net_traction >= margin_needed - result.verification.tolerance
+        assert abs(s.depth - 0.010) < 0.001
+        assert s.profile_error < 0.0015
