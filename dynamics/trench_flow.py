@@ -99,7 +99,9 @@ def soil_separation(wheel, sinkage, a, ops: Ops) -> dict:
     r, b = wheel.radius, wheel.width
     h0 = sinkage
     half_chord = sqrt_pos(2 * r * h0 - h0 * h0, ops, 1e-5)
-    segment = r * r * ca.acos((r - h0) / r) - (r - h0) * half_chord
+    # The clip only keeps a solver's trial sinkage outside (0, 2r) finite (no effect inside).
+    cos_entry = ops.clip((r - h0) / r, -1 + 1e-9, 1 - 1e-9, 1e-4)
+    segment = r * r * ca.acos(cos_entry) - (r - h0) * half_chord
     a_el = ca.sin(a) * segment
     a_rect = h0 * b * ca.cos(a)
     a_tot = a_el + a_rect  # eq. 1
@@ -216,7 +218,7 @@ def inward_flow(soil, wheel, sinkage, a, sep: dict, rem: dict, ops: Ops) -> dict
 
     zero = 0 * P
     # pointed bottom (eqs. 5-7)
-    d_n = -P + ca.sqrt(P * P + (Q * Q + S * S) / 2 + 2 * at)
+    d_n = -P + sqrt_pos(P * P + (Q * Q + S * S) / 2 + 2 * at, ops, 1e-6)
     pointed = solve(
         (d_n, (S - d_n) / 2, (Q - d_n) / 2, zero),
         lambda c: pointed_one_fixed(c) + (zero,),
@@ -227,11 +229,12 @@ def inward_flow(soil, wheel, sinkage, a, sep: dict, rem: dict, ops: Ops) -> dict
     kk = lam * lam + mu * mu
     bb = lam * sa + mu * qa + 2 * h0
     cc = sa * sa + qa * qa - 4 * h0 * h0 + 4 * at
-    u_n = cc / ops.max(bb + sqrt_pos(bb * bb - kk * cc, ops, 1e-5), h0, L)
+    h0_pos = ops.max(h0, 1e-6, 1e-7)  # guards divisions for a solver's trial sinkage <= 0
+    u_n = cc / ops.max(bb + sqrt_pos(bb * bb - kk * cc, ops, 1e-5), h0_pos, L)
     flat = solve(
         (h0 + zero, (sa - lam * u_n) / 2, (qa - mu * u_n) / 2, u_n),
         lambda c: (h0 + zero,) + flat_one_fixed(c),
-        lambda cl, cr: (h0 + zero, cl, cr, (cl * cl + cr * cr - h0 * h0 + at) / h0),
+        lambda cl, cr: (h0 + zero, cl, cr, (cl * cl + cr * cr - h0 * h0 + at) / h0_pos),
     )
     d, h_l3, h_r3, u = where_all(ops, h0 - pointed[0], pointed, flat, L)
     # Anchor at the left edge (eq. 6 makes it the right edge too); a trench whose

@@ -139,3 +139,13 @@ def test_depth_second_derivative_is_bounded_across_the_10_deg_switch(derivative_
     w[25 + TRENCH_FEATURES.index("depth")] = 1.0
     curv = [float(hess(np.array([0.015, 0.5, b * DEG]), w)[0][2, 2]) for b in np.linspace(8, 12, 41)]
     assert np.all(np.isfinite(curv))
+
+
+def test_smooth_is_finite_for_a_solvers_trial_points(derivative_functions):
+    """IPOPT may step outside the valid box (sinkage <= 0 or > 2r, |beta| > 90 deg, s >= 1):
+    values and derivatives stay finite there."""
+    value, jac, _, _ = derivative_functions
+    rng = np.random.default_rng(7)
+    for _ in range(300):
+        x = np.array([rng.uniform(-0.01, 0.1), rng.uniform(-1.2, 1.2), rng.uniform(-1.8, 1.8)])
+        assert np.all(np.isfinite(np.array(value(x)))) and np.all(np.isfinite(np.array(jac(x)))), x
