@@ -171,17 +171,22 @@ def plot_traction(result: Result):
     fig, axes = plt.subplots(3, 1, figsize=(8, 7.5), sharex=True)
     ax = axes[0]
     ok = np.nan_to_num(margin, nan=-np.inf) >= -result.verification.tolerance
-    ax.axhline(0, color="k", lw=0.8)
-    ax.plot(x, margin, "-", color="0.5", lw=1)
-    ax.scatter(x[ok], margin[ok], s=14, color="tab:green", label="margin met", zorder=3)
-    ax.scatter(x[~ok], margin[~ok], s=14, color="tab:red", label="margin violated", zorder=3)
     net = result.column("net_traction")
-    if np.any(np.isfinite(net)):
-        ax.plot(x, net, "--", color="tab:blue", lw=1, label="net traction")
     enforce = ((result.problem or {}).get("constraints") or {}).get("enforce_traction", True)
-    ax.set_ylabel("traction margin [N]")
+    if np.all(np.isfinite(net)):  # net traction against the required margin
+        required = net - margin
+        ax.plot(x, required, "k--", lw=1, label="required margin")
+        label = "net traction along travel [N]"
+    else:
+        net, label = margin, "traction margin [N]"
+    ax.axhline(0, color="0.5", lw=0.6)
+    ax.plot(x, net, "-", color="tab:blue", lw=1)
+    met, bad = ("margin met", "margin violated") if enforce else ("(not enforced)", "(not enforced)")
+    ax.scatter(x[ok], net[ok], s=14, color="tab:green" if enforce else "0.5", label=met, zorder=3)
+    ax.scatter(x[~ok], net[~ok], s=14, color="tab:red" if enforce else "0.5", label=bad, zorder=3)
+    ax.set_ylabel(label)
     ax.legend(loc="best", fontsize=8)
-    ax.set_title(_title(result, "traction" + ("" if enforce else " (not enforced: carriage drives)")),
+    ax.set_title(_title(result, "traction" + ("" if enforce else " (not enforced: a carriage drives the wheel)")),
                  fontsize=10)
     _time_axis(ax, result)
 
@@ -201,6 +206,12 @@ def plot_traction(result: Result):
     for a in axes:
         a.grid(alpha=0.3)
     fig.tight_layout()
+    if not result.success:  # say why on the figure itself, below the axes
+        import textwrap
+
+        lines = textwrap.wrap(result.message, 120)
+        fig.subplots_adjust(bottom=0.08 + 0.02 * len(lines))
+        fig.text(0.01, 0.005, "\n".join(lines), fontsize=7, va="bottom", ha="left", color="tab:red")
     return fig
 
 
@@ -223,11 +234,13 @@ def plot_trench(result: Result):
 
     ax3 = fig.add_subplot(1, 2, 2, projection="3d")
     X, Y = np.meshgrid(x, y * MM, indexing="ij")
-    ax3.plot_surface(X, Y, z, cmap="BrBG", vmin=-lim, vmax=lim, linewidth=0, antialiased=True)
+    ax3.plot_surface(X, Y, z, cmap="BrBG", vmin=-lim, vmax=lim, rstride=1, cstride=1, linewidth=0.1,
+                     edgecolor="0.4", antialiased=True)
     ax3.set_xlabel("x [m]")
     ax3.set_ylabel("y [mm]")
     ax3.set_zlabel("z [mm]")
-    ax3.view_init(elev=35, azim=-60)
+    ax3.set_box_aspect((2.5, 1.2, 0.6))  # long trench, exaggerated depth
+    ax3.view_init(elev=40, azim=-125)  # from behind and to the left of the start: into the trench
     ax3.set_title("achieved trench, 3-D", fontsize=9)
     fig.suptitle(_title(result, "the whole trench"), fontsize=10)
     fig.tight_layout()
