@@ -228,3 +228,21 @@ def test_evaluate_wheel_needs_exactly_one_of_sinkage_and_load():
         evaluate_wheel(soil("icra2019"), WHEEL, slip_ratio=0.0, slip_angle=0.0, sinkage=0.01, load=10.0)
     with pytest.raises(ValueError, match="model"):
         evaluate_wheel(soil("icra2019"), WHEEL, slip_ratio=0.0, slip_angle=0.0, load=10.0, model="rigid")
+
+
+def test_smooth_shear_law_keeps_the_initial_shear_modulus():
+    """Janosi-Hanamoto d tau/d j at j = 0 is tau_max / K; the smooth law (Ops.odd) keeps it,
+    stays odd, and is within w / (2 K) of the exact law everywhere (w = 0.01 K at sharpness 1)."""
+    from dynamics.stress import SHEAR_WIDTH_FRACTION, mobilised_fraction
+
+    K = 0.025
+    j = ca.SX.sym("j")
+    f = mobilised_fraction(j, K, SMOOTH)
+    smooth = ca.Function("s", [j], [f, ca.jacobian(f, j)])
+    exact = ca.Function("e", [j], [mobilised_fraction(j, K, EXACT)])
+    assert float(smooth(0.0)[1]) == pytest.approx(1 / K, rel=SHEAR_WIDTH_FRACTION)
+    grid = np.linspace(-5 * K, 5 * K, 401)
+    values = np.array([float(smooth(x)[0]) for x in grid])
+    np.testing.assert_allclose(values, -values[::-1], atol=1e-15)
+    exact_values = np.array([float(exact(x)) for x in grid])
+    assert np.max(np.abs(values - exact_values)) <= SHEAR_WIDTH_FRACTION / 2
