@@ -176,3 +176,46 @@ def test_name_defaults_to_the_file_stem(tmp_path):
     f = tmp_path / "my-trench.yaml"
     f.write_text(yaml.safe_dump(d))
     assert load_spec(f).to_problem().name == "my-trench"
+
+
+def test_duplicate_keys_are_rejected_with_their_line():
+    text = BASE + "soil: toyoura\n"
+    with pytest.raises(SpecError, match=r"line \d+ invalid YAML: duplicate key 'soil'"):
+        load_spec_text(text, "problems/x.yaml")
+
+
+from hypothesis import given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+#: (YAML path, allowed lo, allowed hi) of numeric fields, and a value outside on either side.
+RANGED = [
+    (("constraints", "slip_angle_t_deg", 0), -90.0, 90.0),
+    (("constraints", "slip_ratio_d", 1), -1.0, 1.0),
+    (("trench", "speed"), 0.0, 10.0),
+    (("trench", "length"), 0.0, 100.0),
+    (("target", "depth"), 0.0, 1.0),
+    (("target", "width"), 0.0, 2.0),
+    (("constraints", "max_sinkage"), 0.0, 2.0),
+]
+
+
+@settings(max_examples=40, deadline=None)
+@given(case=st.sampled_from(RANGED), side=st.sampled_from([-1, 1]), excess=st.floats(1e-3, 1e3))
+def test_any_out_of_range_value_names_its_path(case, side, excess):
+    path, lo, hi = case
+    value = (lo - excess) if side < 0 else (hi + excess)
+    d = base()
+    if isinstance(path[-1], int):  # one end of a [lo, hi] pair
+        block, name, i = path
+        pair = [-0.5, 0.5] if "ratio" in name else [-60.0, 80.0]
+        pair[i] = value
+        d[block][name] = pair
+        where = f"{block}.{name}[{i}]"
+    else:
+        block, name = path
+        d[block][name] = value
+        where = f"{block}.{name}"
+    with pytest.raises(SpecError) as info:
+        problem_of(d)
+    assert str(info.value).startswith(f"problems/x.yaml: {where} = ")
+    assert "allowed" in str(info.value)
