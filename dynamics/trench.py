@@ -70,7 +70,9 @@ def _right_turned_section(soil: Soil, wheel: Wheel, sinkage, slip_ratio, a, ops:
     rem = grouser_removal(soil, wheel, sep, slip_ratio, a, ops)
     flow = inward_flow(soil, wheel, sinkage, a, sep, rem, ops)
     dep = deposition(soil, wheel, a, sep, rem, flow, ops)
-    d, hl, hr, yb = flow["d"], flow["h_L3"], flow["h_R3"], flow["y_b"]
+    d, yb = flow["d"], flow["y_b"]
+    # exact: no effect (peaks >= 0); smooth: keeps the blended peaks >= 0, so y stays monotone
+    hl, hr = ops.relu(flow["h_L3"], 1e-5), ops.relu(flow["h_R3"], 1e-5)
     yd = yb + flow["p3"]
     m, notch = dep["m"], dep["B"]
     y = ca.vertcat(

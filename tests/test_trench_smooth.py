@@ -75,6 +75,7 @@ def test_smooth_keeps_the_invariants(sample):
     h0, s, beta, *_ = sample
     res = evaluate_trench(SOIL, WHEEL, sinkage=h0, slip_ratio=s, slip_angle=beta, y_grid=(), ops=SMOOTH)
     assert np.all(np.isfinite(res["y_vertices"])) and np.all(np.isfinite(res["z_vertices"]))
+    assert np.all(np.diff(res["y_vertices"], axis=1) >= -1e-12)  # still a polyline, y non-decreasing
     assert np.max(np.abs(res["net_area"]) / res["total_area"]) <= 0.02
     assert np.all(res["depth"] <= h0 + 0.3e-3)
     slopes = np.diff(res["z_vertices"], axis=1) / np.maximum(np.diff(res["y_vertices"], axis=1), 1e-6)
