@@ -94,7 +94,15 @@ def wheel_state(soil: Soil, wheel: Wheel, sinkage, slip_ratio, slip_angle, *, op
 
 def sinkage_from_load(soil: Soil, wheel: Wheel, load, slip_ratio, slip_angle, *, ops: Ops = EXACT,
                       model: str = "closed-form"):
-    """Sinkage z0 [m] at which the model's Fz equals ``load`` [N] (an expression, no solver)."""
+    """Sinkage z0 [m] at which the model's Fz equals ``load`` [N] (an expression, no solver).
+
+    Closed form: Bekker's estimate + 3 unrolled Newton steps (residual <= 5e-5
+    relative on the test grid); reference: 4 more Newton steps on the
+    quadrature Fz (<= 1e-9). Where no sinkage below the axle carries the load
+    (a locked wheel in frictional sand under a heavy load: the front shear
+    pulls the wheel down, so Fz(z0) has a ceiling) the result does not balance
+    the load; compare Fz with the load to detect it (docs/wheel.md, Limits).
+    """
     _check_model(model)
     check_state(wheel, load=load, slip_ratio=slip_ratio, slip_angle=slip_angle)
     return _SINKAGE[model](soil, wheel, load, slip_ratio, slip_angle, ops)
