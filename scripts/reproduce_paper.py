@@ -134,7 +134,6 @@ def fig2(out: Path) -> list[str]:
     for ax, (name, h0, s, b) in zip(axes.ravel(), cases):
         p = trench_profile(SOIL, WHEEL, h0, s, b * DEG)
         draw_cross_section(ax, p, WHEEL, h0, b * DEG)
-        ax.set_ylim(-30, 35)
         ax.set_title(f"{name}: h0 {h0 * 1e3:g} mm, s {s:g}, beta {b:g} deg -> {p.shape}", fontsize=8)
         lines.append(f"{name} (h0 {h0 * 1e3:g} mm, s {s:g}, beta {b:g} deg): {p.shape}, depth "
                      f"{p.depth * 1e3:.1f} mm, p3 {p.bottom_width * 1e3:.1f}, q {p.step_width * 1e3:.1f}, "

@@ -52,8 +52,8 @@ def test_load_takes_sinkage_from_the_wheel_model(capsys):
 
 def test_text_output_and_png(capsys, tmp_path):
     png = tmp_path / "section.png"
-    code, out, _ = run(capsys, *BASE, "--sinkage", "0.015", "--out", str(png))
-    assert code == 0
+    code, out, err = run(capsys, *BASE, "--sinkage", "0.015", "--out", str(png))
+    assert code == 0 and err == ""
     assert "depth" in out and "shape" in out and "mm" in out
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert not list(tmp_path.glob(".*tmp"))  # atomic write left no temporary file

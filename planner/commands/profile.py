@@ -115,7 +115,6 @@ def save_cross_section(path: str, prof, wheel, sinkage: float, slip_angle: float
     draw_cross_section(ax, prof, wheel, sinkage, slip_angle, label="trench")
     ax.set_title(f"h0 = {sinkage * 1e3:.1f} mm, beta = {math.degrees(slip_angle):.1f} deg: {prof.shape}, "
                  f"depth {prof.depth * 1e3:.1f} mm", fontsize=9)
-    ax.set_ylim(-(wheel.radius * 0.6 + sinkage) * 1e3, 2.2 * wheel.radius * 1e3)
     ax.legend(fontsize=8, loc="upper right")
     atomic_savefig(fig, path)
     plt.close(fig)
