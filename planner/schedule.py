@@ -129,11 +129,14 @@ class _NLP:
         coef = ca.vertcat(ca.repmat(weights[0] / n, 1, n), weights[2] * dxw.T / speed)
         d = _stage_derivatives(key.stage, tuple(self.rows))
         smooth = _smoothness(X, dt, n) * weights[1]
-        fk, grad_k = d["grad"].map(n)(X, target, wq, speed, coef)
+        fk, g_st = d["value"].map(n)(X, target, wq, speed, coef)
         f = ca.sum2(fk) + smooth
-        g_st, jac_k = d["jac"].map(n)(X, target, wq, speed)
         rate = ca.vec(X[:3, 1:] - X[:3, :-1]) if n > 1 else ca.MX(0, 1)
         g = ca.vertcat(ca.vec(g_st), rate)
+        fk_d, grad_k = d["grad"].map(n)(X, target, wq, speed, coef)
+        g_st_d, jac_k = d["jac"].map(n)(X, target, wq, speed)
+        f_d = ca.sum2(fk_d) + smooth
+        g_d = ca.vertcat(ca.vec(g_st_d), rate)
         # Derivatives assembled from mapped per-station derivatives: the stations are
         # coupled only through the (quadratic) smoothness and the (linear) rate rows.
         grad_f = ca.vec(grad_k) + ca.gradient(smooth, x)
@@ -142,8 +145,8 @@ class _NLP:
         hess_k = d["hess"].map(n)(X, target, wq, speed, lam_f * coef, ca.reshape(lam_g[:R * n], R, n))
         hess = ca.MX(_block_diag(NV, NV, n), ca.vec(hess_k)) + lam_f * ca.hessian(smooth, x)[0]
         fns = {
-            "grad_f": ca.Function("grad_f", [x, p], [f, grad_f], ["x", "p"], ["f", "grad_f_x"]),
-            "jac_g": ca.Function("jac_g", [x, p], [g, jac], ["x", "p"], ["g", "jac_g_x"]),
+            "grad_f": ca.Function("grad_f", [x, p], [f_d, grad_f], ["x", "p"], ["f", "grad_f_x"]),
+            "jac_g": ca.Function("jac_g", [x, p], [g_d, jac], ["x", "p"], ["g", "jac_g_x"]),
             "hess_lag": ca.Function("hess_lag", [x, p, lam_f, lam_g], [ca.triu(hess)],
                                     ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"]),
         }
@@ -223,7 +226,7 @@ def objective_terms_function(stage: StageKey, n: int) -> ca.Function:
     V = ca.SX.sym("V", NV, n)
     target, wq = ca.SX.sym("target", ny, n), ca.SX.sym("w", ny)
     dt, dxw, speed = ca.SX.sym("dt", max(n - 1, 1)), ca.SX.sym("dxw", n), ca.SX.sym("speed")
-    out = nlp_stage(stage).map(n)(V, target, wq, speed)
+    out, _z = nlp_stage(stage).map(n)(V, target, wq, speed)
     o = {k: out[i, :] for k, i in _OUT.items()}
     return ca.Function("objective_terms", [V, target, wq, dt, dxw, speed], list(_terms(o, V, dt, dxw, speed, n)))
 
@@ -286,7 +289,7 @@ def _stage_derivatives(stage: StageKey, rows: tuple[str, ...]) -> dict[str, ca.F
     target, wq, speed = ca.SX.sym("target", ny), ca.SX.sym("w", ny), ca.SX.sym("speed")
     coef, lam = ca.SX.sym("coef", 2), ca.SX.sym("lam", len(rows))
     V = x * ca.DM([1, 1, 1, Z_SCALE, Z_SCALE, Z_SCALE])
-    out = nlp_stage(stage)(V, target, wq, speed)
+    out, _z = nlp_stage(stage)(V, target, wq, speed)
     o = {k: out[i] for k, i in _OUT.items()}
     loads = static_loads(stage.rover)
     named = {
@@ -297,12 +300,13 @@ def _stage_derivatives(stage: StageKey, rows: tuple[str, ...]) -> dict[str, ca.F
     }
     g = ca.vertcat(*[named[r] for r in rows])
     fk = coef[0] * o["profile_cost"] + coef[1] * o["power"]
-    lag = fk + ca.dot(lam, g)
+    # The exact Hessian: a Gauss-Newton profile term was tried and needed about twice the iterations.
+    hess = ca.densify(ca.hessian(fk + ca.dot(lam, g), x)[0])
     return {
+        "value": ca.Function("stage_value", [x, target, wq, speed, coef], [fk, g]),
         "jac": ca.Function("stage_jac", [x, target, wq, speed], [g, ca.densify(ca.jacobian(g, x))]),
         "grad": ca.Function("stage_grad", [x, target, wq, speed, coef], [fk, ca.densify(ca.gradient(fk, x))]),
-        "hess": ca.Function("stage_hess", [x, target, wq, speed, coef, lam],
-                            [ca.densify(ca.hessian(lag, x)[0])]),
+        "hess": ca.Function("stage_hess", [x, target, wq, speed, coef, lam], [hess]),
     }
 
 
@@ -338,7 +342,7 @@ def grid_evaluation(problem: Problem, grid: np.ndarray, *, exact: bool = True) -
     The profile costs against each station's target are then a mapped
     :func:`planner.stage.profile_cost_function` evaluation: ``cost`` is n x G.
     """
-    from planner.stage import profile_cost_function
+    from planner.stage import profile_cost_matrix_function
 
     key = stage_key(problem, exact=exact)
     fixed = problem.sinkage_mode == "fixed"
@@ -352,8 +356,7 @@ def grid_evaluation(problem: Problem, grid: np.ndarray, *, exact: bool = True) -
     n = problem.n_stations
     wq = grid_weights(problem.target.y, problem.target.weight)
     tz = problem.target.z_array().T                                     # ny x n
-    cost = profile_cost_function(ny).map(n * G)(np.repeat(z, n, axis=1), np.tile(tz, (1, G)), wq)
-    ev["cost"] = np.asarray(cost).reshape(G, n).T
+    ev["cost"] = np.asarray(profile_cost_matrix_function(ny, G, n)(z, tz, wq))
     ev["z"] = z
     return ev
 

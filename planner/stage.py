@@ -95,6 +95,21 @@ def profile_cost_function(ny: int) -> ca.Function:
     return ca.Function("profile_cost", [za, zt, w], [ca.dot(w, d * d)], ["z", "target", "w"], ["cost"])
 
 
+@functools.lru_cache(maxsize=16)
+def profile_cost_matrix_function(ny: int, n_profiles: int, n_targets: int) -> ca.Function:
+    """(Z[ny x G], T[ny x n], w[ny]) -> C[n x G], C[k, j] = sum w (Z_j - T_k)^2 / (1 mm)^2 [mm^2].
+
+    The same quantity as :func:`profile_cost_function` for every (target, profile)
+    pair, expanded as w.Z^2 + w.T^2 - 2 T^T diag(w) Z so it is three matrix products.
+    """
+    Z, T, w = ca.SX.sym("Z", ny, n_profiles), ca.SX.sym("T", ny, n_targets), ca.SX.sym("w", ny)
+    zz = ca.mtimes(w.T, Z * Z)                                          # 1 x G
+    tt = ca.mtimes(w.T, T * T)                                          # 1 x n
+    cross = ca.mtimes(T.T, Z * ca.repmat(w, 1, n_profiles))             # n x G
+    c = (ca.repmat(zz, n_targets, 1) + ca.repmat(tt.T, 1, n_profiles) - 2 * cross) / PROFILE_SCALE**2
+    return ca.Function("profile_cost_matrix", [Z, T, w], [ca.fmax(c, 0)], ["z", "target", "w"], ["cost"])
+
+
 def _station(key: StageKey, s_t, beta_t, s_d, z_t, z_df, z_dr, loads_given: bool):
     """Wheel states, trench section and rover forces of one station (symbolic)."""
     ops, soil, rover = key.ops, key.soil, key.rover
@@ -151,15 +166,15 @@ def nlp_stage(key: StageKey) -> ca.Function:
 
     Inputs: ``v`` = [s_t, beta_t, s_d, z_t, z_df, z_dr] (sinkages [m]),
     ``target`` [ny] (z, m), ``w`` [ny] (see :func:`grid_weights`), ``speed`` [m/s].
-    Outputs: :data:`STAGE_OUTPUTS` stacked in one column ``out``.
+    Outputs: :data:`STAGE_OUTPUTS` stacked in one column ``out``; ``z`` [ny] the profile.
     """
     v = ca.SX.sym("v", 6)
     target, wq, speed = ca.SX.sym("target", key.ny), ca.SX.sym("w", key.ny), ca.SX.sym("speed")
     parts = _station(key, v[0], v[1], v[2], v[3], v[4], v[5], loads_given=False)
     st_t, st_df, st_dr, _states, forces, section, z_grid, power, loads = parts
     out = _outputs(key, target, wq, speed, st_t, st_df, st_dr, forces, section, z_grid, power, loads)
-    return ca.Function("nlp_stage", [v, target, wq, speed], [ca.vertcat(*[out[k] for k in STAGE_OUTPUTS])],
-                       ["v", "target", "w", "speed"], ["out"])
+    return ca.Function("nlp_stage", [v, target, wq, speed], [ca.vertcat(*[out[k] for k in STAGE_OUTPUTS]), z_grid],
+                       ["v", "target", "w", "speed"], ["out", "z"])
 
 
 @functools.lru_cache(maxsize=32)
@@ -191,5 +206,5 @@ def unpack(out: np.ndarray) -> dict[str, np.ndarray]:
     return {k: out[i] for i, k in enumerate(STAGE_OUTPUTS)}
 
 
-__all__ = ["PROFILE_SCALE", "STAGE_OUTPUTS", "StageKey", "grid_weights", "profile_cost_function",
+__all__ = ["PROFILE_SCALE", "STAGE_OUTPUTS", "StageKey", "grid_weights", "profile_cost_function", "profile_cost_matrix_function",
            "nlp_stage", "eval_stage", "unpack"]

@@ -10,8 +10,11 @@ stations), evaluated on the same smooth models the NLP sees (the
 then scored by :func:`planner.schedule.schedule_objective` on the smooth model
 (what both optimised) and on the exact model (what the verifier checks).
 
-Times are wall-clock in this process, NLP structure already built (the build
-is reported separately); the ratio brute / NLP is the figure of merit.
+Times are wall-clock in this process. Both methods run once untimed first (the
+first calls create the mapped casadi Functions); the NLP structure build is
+reported separately. The NLP is then timed on a cold solve (multi-start, no
+warm start) including the exact verification; the ratio brute / NLP is the
+figure of merit.
 
 Usage: python scripts/bench_solve.py [--stations 10] [--grid 21 19 7] [--out docs/solver.md]
 """
@@ -19,6 +22,7 @@ Usage: python scripts/bench_solve.py [--stations 10] [--grid 21 19 7] [--out doc
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import math
 import sys
 import time
@@ -99,10 +103,12 @@ def run(n: int, grid: tuple[int, int, int]) -> list[dict]:
         t0 = time.perf_counter()
         solver = ScheduleSolver(pr)
         build = time.perf_counter() - t0
+        solver.solve(pr)                        # warm-up: first calls create the mapped Functions
         t0 = time.perf_counter()
-        res = solver.solve(pr)
+        res = solver.solve(pr)                  # timed: a cold solve (no warm start) of a built structure
         t_nlp = time.perf_counter() - t0
         u_nlp = np.vstack([res.column("s_t"), res.column("beta_t_deg") * DEG, res.column("s_d")])
+        brute_force(pr, 3, 3, 2)                # warm-up of the same Functions
         t0 = time.perf_counter()
         u_bf, j_dp = brute_force(pr, *grid)
         t_bf = time.perf_counter() - t0
@@ -126,17 +132,21 @@ def run_long(n: int = 100) -> dict:
     solver = ScheduleSolver(pr)
     build = time.perf_counter() - t0
     t0 = time.perf_counter()
+    solver.solve(pr)
+    first = time.perf_counter() - t0
+    t0 = time.perf_counter()
     res = solver.solve(pr)
     cold = time.perf_counter() - t0
     t0 = time.perf_counter()
     res2 = solver.solve(pr, warm_start=res.warm_start)
     warm = time.perf_counter() - t0
-    single = pr.__class__(**{**pr.__dict__, "solver": SolverOptions(multistart=1)})
+    single = dataclasses.replace(pr, solver=SolverOptions(multistart=1))
     solver1 = ScheduleSolver(single)
+    solver1.solve(single)
     t0 = time.perf_counter()
     res1 = solver1.solve(single)
     one = time.perf_counter() - t0
-    out = {"n": n, "build": build, "cold": cold, "warm": warm, "single_start": one, "status": res.status,
+    out = {"n": n, "build": build, "first": first, "cold": cold, "warm": warm, "single_start": one, "status": res.status,
            "status_warm": res2.status, "iters": res.solver.iterations, "iters_warm": res2.solver.iterations,
            "runs": res.solver.multistart_runs, "ipopt_single": res1.solver.wall_time, "status_single": res1.status}
     print(f"{n} stations: build {build:.2f} s, cold solve {cold:.3f} s ({res.solver.multistart_runs} starts, "
@@ -160,7 +170,7 @@ def markdown(rows: list[dict], long: dict, n: int, grid) -> str:
     lines += [
         "",
         f"{long['n']} stations (depth ramp, lunar soil): NLP build {long['build']:.2f} s (once per structure), "
-        f"cold solve with {long['runs']} starts {long['cold']:.3f} s ({long['status']}), a single start "
+        f"first solve {long['first']:.3f} s (creates the mapped Functions), cold solve with {long['runs']} starts {long['cold']:.3f} s ({long['status']}), a single start "
         f"{long['single_start']:.3f} s ({long['status_single']}), warm re-solve {long['warm']:.3f} s "
         f"({long['iters_warm']} iterations, {long['status_warm']}). Solve times include the exact-grid "
         "multi-start selection and the exact verification.",
