@@ -47,6 +47,7 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+import hashlib
 import math
 import time
 from dataclasses import dataclass
@@ -96,7 +97,9 @@ class StructureKey:
 
     @property
     def tag(self) -> str:
-        return f"{self.stage.trenching}/{self.n}/{self.sinkage_mode}/{hash(self) & 0xFFFFFFFF:08x}"
+        # repr is deterministic (unlike hash() of str), so a saved warm start matches in a new process
+        digest = hashlib.sha1(repr(self).encode()).hexdigest()[:12]
+        return f"{self.stage.trenching}/{self.n}/{self.sinkage_mode}/{digest}"
 
 
 def structure_key(problem: Problem) -> StructureKey:

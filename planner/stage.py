@@ -100,9 +100,10 @@ def profile_cost_matrix_function(ny: int, n_profiles: int, n_targets: int) -> ca
     """(Z[ny x G], T[ny x n], w[ny]) -> C[n x G], C[k, j] = sum w (Z_j - T_k)^2 / (1 mm)^2 [mm^2].
 
     The same quantity as :func:`profile_cost_function` for every (target, profile)
-    pair, expanded as w.Z^2 + w.T^2 - 2 T^T diag(w) Z so it is three matrix products.
+    pair, expanded as w.Z^2 + w.T^2 - 2 T^T diag(w) Z so it is three matrix products
+    (MX: dense products, not an n x G symbolic graph).
     """
-    Z, T, w = ca.SX.sym("Z", ny, n_profiles), ca.SX.sym("T", ny, n_targets), ca.SX.sym("w", ny)
+    Z, T, w = ca.MX.sym("Z", ny, n_profiles), ca.MX.sym("T", ny, n_targets), ca.MX.sym("w", ny)
     zz = ca.mtimes(w.T, Z * Z)                                          # 1 x G
     tt = ca.mtimes(w.T, T * T)                                          # 1 x n
     cross = ca.mtimes(T.T, Z * ca.repmat(w, 1, n_profiles))             # n x G
