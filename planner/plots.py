@@ -215,8 +215,12 @@ def plot_traction(result: Result):
     return fig
 
 
-def plot_trench(result: Result):
-    """Figure: the achieved trench z(x, y) along its length, as a depth map and a 3-D surface."""
+def plot_trench(result: Result, stations: Sequence[int] | None = None):
+    """Figure: the achieved trench z(x, y) along its length, as a depth map and a 3-D surface.
+
+    The stations of the cross-section figure (``stations``, default :func:`choose_stations`) are
+    marked on the map.
+    """
     x = result.column("x")
     y = np.asarray(result.profiles.y)
     z = np.asarray(result.profiles.achieved, dtype=float) * MM
@@ -227,10 +231,13 @@ def plot_trench(result: Result):
     mesh = ax.pcolormesh(x, y * MM, z.T, cmap="BrBG", vmin=-lim, vmax=lim, shading="nearest")
     if len(x) > 1 and np.nanmax(zt) > np.nanmin(zt):
         ax.contour(x, y * MM, zt.T, levels=5, colors="k", linewidths=0.6, linestyles="--")
+    n = len(x)
+    for i in (choose_stations(n) if stations is None else [i for i in stations if -n <= i < n]):
+        ax.axvline(x[i], color="0.3", lw=0.6, ls=":")
     fig.colorbar(mesh, ax=ax, label="height z [mm] (dashed: target contours)")
     ax.set_xlabel("distance along the trench x [m]")
     ax.set_ylabel("lateral position y [mm]")
-    ax.set_title("achieved trench seen from above", fontsize=9)
+    ax.set_title("achieved trench seen from above (dotted: stations of sections.png)", fontsize=9)
 
     ax3 = fig.add_subplot(1, 2, 2, projection="3d")
     X, Y = np.meshgrid(x, y * MM, indexing="ij")
@@ -251,7 +258,7 @@ def write_plots(result: Result, out_dir: str | Path, stations: Sequence[int] | N
     """Draw every figure of :data:`FIGURES` into ``out_dir``; return the paths by file name."""
     out = Path(out_dir)
     makers = {"schedule.png": plot_schedule, "sections.png": lambda r: plot_sections(r, stations),
-              "traction.png": plot_traction, "trench.png": plot_trench}
+              "traction.png": plot_traction, "trench.png": lambda r: plot_trench(r, stations)}
     paths = {}
     for name in FIGURES:
         if not result.stations:

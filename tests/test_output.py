@@ -121,3 +121,13 @@ def test_write_plots_draws_every_figure_as_png(tmp_path, status):
         assert head == b"\x89PNG\r\n\x1a\n"
         assert p.stat().st_size > 10_000  # a drawn figure, not an empty canvas
     assert not [p for p in tmp_path.iterdir() if p.suffix == ".tmp"]
+
+
+def test_a_result_without_stations_draws_nothing(tmp_path):
+    r = hand_result("infeasible")
+    r.stations = []
+    r.profiles.target, r.profiles.achieved = [], []
+    assert write_plots(r, tmp_path) == {}
+    paths = write_result(r, tmp_path)
+    assert schedule_csv(r).strip() == ",".join(SCHEDULE_COLUMNS)
+    assert read_result(paths["result.json"]).stations == []

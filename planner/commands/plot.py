@@ -30,5 +30,8 @@ def run(args: argparse.Namespace) -> int:
     result = read_result(args.result)
     out = Path(args.out) if args.out else Path(args.result).parent
     paths = write_plots(result, out, stations=stations)
+    if not paths:
+        print(f"{args.result}: no stations to plot ({result.status}: {result.message})")
+        return 1
     print(f"wrote {', '.join(str(p) for p in paths.values())}")
     return 0
