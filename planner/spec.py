@@ -89,7 +89,6 @@ NonNegative = _ranged(0.0)
 Length = _ranged(0.0, 100.0, lo_open=True, unit="m")
 SlipRatio = _ranged(-1.0, 1.0, hi_open=True)
 SlipAngleDeg = _ranged(-90.0, 90.0, unit="deg")
-Fraction = _ranged(0.0, 1.0)
 
 
 def _preset_name(v: Any) -> Any:
@@ -391,6 +390,9 @@ class ConstraintsSpec(_Model):
     def _one_margin(self):
         if self.traction_margin is not None and self.traction_margin_fraction is not None:
             raise PydanticCustomError("margin", "give traction_margin [N] or traction_margin_fraction, not both")
+        if not self.enforce_traction and (self.traction_margin is not None or
+                                          self.traction_margin_fraction is not None):
+            raise PydanticCustomError("margin", "a traction margin has no effect with enforce_traction: false")
         return self
 
     def build(self, rover: Rover) -> Constraints:

@@ -142,6 +142,8 @@ def test_fixed_sinkage_testbed_spec():
     (lambda d: d.update(sinkage={"mode": "load", "value": 0.01}), "sinkage: value is only used with mode fixed"),
     (lambda d: d["constraints"].update(traction_margin=1.0),
      "constraints: give traction_margin [N] or traction_margin_fraction, not both"),
+    (lambda d: d["constraints"].update(enforce_traction=False),
+     "constraints: a traction margin has no effect with enforce_traction: false"),
     (lambda d: d["constraints"].update(enforce_traction="no"),
      "constraints.enforce_traction = 'no': expected true or false"),
     (lambda d: d.update(solver={"max_itr": 5}), "solver.max_itr = 5: unknown key; allowed: model, sharpness"),
