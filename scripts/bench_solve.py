@@ -184,17 +184,34 @@ def main(argv=None) -> int:
     ap.add_argument("--stations", type=int, default=10)
     ap.add_argument("--grid", type=int, nargs=3, default=(21, 19, 7), metavar=("S", "BETA", "SD"))
     ap.add_argument("--long", type=int, default=100, help="stations of the long solve")
-    ap.add_argument("--out", default=None, help="write the markdown table to this file")
+    ap.add_argument("--out", default=None, help="put the markdown table into this file (between markers)")
     a = ap.parse_args(argv)
     rows = run(a.stations, tuple(a.grid))
     long = run_long(a.long)
     md = markdown(rows, long, a.stations, tuple(a.grid))
     print(md)
     if a.out:
-        from planner.io import atomic_write_text
-
-        atomic_write_text(a.out, md)
+        write_section(a.out, md)
     return 0
+
+
+START, END = "<!-- bench_solve:start -->", "<!-- bench_solve:end -->"
+
+
+def write_section(path: str, md: str) -> None:
+    """Replace the benchmark section of ``path`` (between the markers), or write the file."""
+    from pathlib import Path
+
+    from planner.io import atomic_write_text
+
+    block = f"{START}\n{md}\n{END}"
+    p = Path(path)
+    text = p.read_text() if p.exists() else ""
+    if START in text and END in text:
+        text = text[:text.index(START)] + block + text[text.index(END) + len(END):]
+    else:
+        text = (text.rstrip() + "\n\n" if text else "") + block + "\n"
+    atomic_write_text(p, text)
 
 
 if __name__ == "__main__":
