@@ -140,3 +140,18 @@ def test_shipped_main_job_spec_digs_its_10_mm_trench(tmp_path):
         assert s.net_traction >= margin_needed - result.verification.tolerance
         assert abs(s.depth - 0.010) < 0.001
         assert s.profile_error < 0.0015
+
+
+def test_shipped_depth_ramp_schedule_follows_the_ramp_within_its_rate_limits(tmp_path):
+    import numpy as np
+
+    from planner.output import solve_spec_file
+
+    result, _ = solve_spec_file(PROBLEMS / "depth-ramp.yaml", tmp_path, plots=False)
+    assert result.success, result.message
+    depth, x = result.column("depth"), result.column("x")
+    assert depth[x >= 0.8].min() > 0.011  # the deep end reaches ~12 mm
+    assert depth[x <= 0.2].max() < depth[x >= 0.8].min() - 0.004  # clearly shallower at the start
+    assert np.polyfit(x, depth, 1)[0] > 0.005  # deepening along the trench [m/m]
+    rate = np.abs(np.diff(result.column("s_t"))) / np.diff(result.column("t"))
+    assert rate.max() <= 0.1 * (1 + 1e-3)  # rate_slip_ratio_t of the spec
