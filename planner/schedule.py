@@ -569,7 +569,14 @@ class ScheduleSolver:
             if u0 is None or problem.n_stations <= FULL_MULTISTART_MAX_N:
                 starts += _starts(problem, grid, ev, max(problem.solver.multistart, 1))
             for u in starts:
-                runs.append(self._run(problem, _initial_x(problem, u), p, bnds))
+                x0 = _initial_x(problem, u)
+                if u is starts[0] and u0 is not None:
+                    # The anchor start is near-optimal: start IPOPT close to the barrier's end
+                    # (warm-start mode, small mu) rather than pushing it into the interior.
+                    near = WarmStart(list(x0), [0.0] * len(x0), [0.0] * len(bnds[2]), self.key.tag)
+                    runs.append(self._run(problem, x0, p, bnds, near))
+                else:
+                    runs.append(self._run(problem, x0, p, bnds))
                 runs[-1]["full"] = True
                 if progress:
                     print(f"  start {len(runs)}: {runs[-1]['status']} f = {runs[-1]['f']:.6g}", flush=True)
