@@ -25,6 +25,9 @@ from .params import Soil, Wheel
 #: Blend width of the slip-ratio clip in theta_m and in slip-sinkage [-].
 SLIP_WIDTH = 0.02
 
+#: Largest sinkage, as a fraction of the wheel diameter, that slip-sinkage may reach.
+MAX_SINKAGE_FRACTION = 0.999
+
 #: Smallest theta_m - theta_2 [rad] (guards the equivalent-angle map when c1 = 0).
 MIN_REAR_SPAN = 1e-6
 
@@ -97,13 +100,16 @@ def peak_angle(soil: Soil, theta_1, slip_ratio, ops: Ops):
     return (soil.c1 + soil.c2 * s) * theta_1
 
 
-def dynamic_sinkage(soil: Soil, static_sinkage, slip_ratio, ops: Ops):
+def dynamic_sinkage(soil: Soil, wheel: Wheel, static_sinkage, slip_ratio, ops: Ops):
     """h = h0 + c4 s [m], dissertation eq. (3.29), c4 = soil.slip_sinkage.
 
     Eq. (3.29) is stated for driving slip; braking keeps the static sinkage
-    here (s is floored at 0), so h >= h0 > 0 everywhere.
+    here (s is floored at 0), so h >= h0 > 0 everywhere. h is capped below
+    the wheel's diameter (a wheel already buried to its top cannot sink
+    further, and the contact angles are undefined beyond 2 r).
     """
-    return static_sinkage + soil.slip_sinkage * ops.relu(slip_ratio, SLIP_WIDTH)
+    h = static_sinkage + soil.slip_sinkage * ops.relu(slip_ratio, SLIP_WIDTH)
+    return ops.min(h, MAX_SINKAGE_FRACTION * wheel.diameter, 1e-4)
 
 
 def contact(soil: Soil, wheel: Wheel, sinkage, slip_ratio, slip_angle, ops: Ops) -> Contact:

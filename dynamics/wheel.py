@@ -88,7 +88,7 @@ def wheel_state(soil: Soil, wheel: Wheel, sinkage, slip_ratio, slip_angle, *, op
     _check_model(model)
     check_state(wheel, sinkage=sinkage, slip_ratio=slip_ratio, slip_angle=slip_angle)
     if slip_sinkage:
-        sinkage = dynamic_sinkage(soil, sinkage, slip_ratio, ops)
+        sinkage = dynamic_sinkage(soil, wheel, sinkage, slip_ratio, ops)
     return _STATE[model](soil, wheel, sinkage, slip_ratio, slip_angle, ops)
 
 

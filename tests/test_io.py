@@ -11,6 +11,7 @@ def test_write_then_rename(tmp_path):
     p = atomic_write_json(tmp_path / "sub" / "r.json", {"a": 1})
     assert json.loads(p.read_text()) == {"a": 1}
     assert [f.name for f in p.parent.iterdir()] == ["r.json"]
+    assert p.stat().st_mode & 0o044, "outputs are readable by others, as a plain open() would make them"
 
 
 def test_failure_keeps_old_file_and_leaves_no_temp(tmp_path):

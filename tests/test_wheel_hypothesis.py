@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from hypothesis import HealthCheck, Phase, given, settings
+from hypothesis import HealthCheck, Phase, example, given, settings
 from hypothesis import strategies as st
 
 from dynamics.branching import EXACT, Ops
@@ -48,6 +48,13 @@ states = st.tuples(
 @settings(max_examples=60, deadline=None, derandomize=True, phases=[Phase.explicit, Phase.generate],
           suppress_health_check=[HealthCheck.too_slow])
 @given(soil=soils, wheel=wheels(), state=states, smooth=st.booleans(), slip_sinkage=st.booleans())
+# found by hypothesis 6.173: a load the wheel cannot carry sinks it to ~2r, and slip-sinkage went beyond 2r
+@example(
+    soil=Soil.from_table(phi_deg=29.0, c_kpa=0.0, n=1.59, k_c_table=0.0, k_phi_table=100.0, K=0.01,
+                         c1=0.4, c2=0.36, rebound_ratio=0.587, slip_sinkage=0.01),
+    wheel=Wheel(radius=0.099, width=0.142, grouser_height=0.0096, grouser_tip_ratio=0.12),
+    state=(0.169, 0.636, 0.169, 100.6), smooth=True, slip_sinkage=True,
+)
 def test_outputs_are_finite(soil, wheel, state, smooth, slip_sinkage):
     s, b, z_over_r, load = state
     ops = Ops.smooth(1.0) if smooth else EXACT
