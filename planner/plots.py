@@ -174,16 +174,18 @@ def plot_traction(result: Result):
     net = result.column("net_traction")
     enforce = ((result.problem or {}).get("constraints") or {}).get("enforce_traction", True)
     if np.all(np.isfinite(net)):  # net traction against the required margin
-        required = net - margin
-        ax.plot(x, required, "k--", lw=1, label="required margin")
+        if enforce:
+            ax.plot(x, net - margin, "k--", lw=1, label="required margin")
         label = "net traction along travel [N]"
     else:
         net, label = margin, "traction margin [N]"
     ax.axhline(0, color="0.5", lw=0.6)
     ax.plot(x, net, "-", color="tab:blue", lw=1)
-    met, bad = ("margin met", "margin violated") if enforce else ("(not enforced)", "(not enforced)")
-    ax.scatter(x[ok], net[ok], s=14, color="tab:green" if enforce else "0.5", label=met, zorder=3)
-    ax.scatter(x[~ok], net[~ok], s=14, color="tab:red" if enforce else "0.5", label=bad, zorder=3)
+    if enforce:
+        ax.scatter(x[ok], net[ok], s=14, color="tab:green", label="margin met", zorder=3)
+        ax.scatter(x[~ok], net[~ok], s=14, color="tab:red", label="margin violated", zorder=3)
+    else:
+        ax.scatter(x, net, s=14, color="0.5", label="not enforced", zorder=3)
     ax.set_ylabel(label)
     ax.legend(loc="best", fontsize=8)
     ax.set_title(_title(result, "traction" + ("" if enforce else " (not enforced: a carriage drives the wheel)")),
