@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import math
 import sys
 import time
 
@@ -126,8 +125,8 @@ def run(n: int, grid: tuple[int, int, int]) -> list[dict]:
     return rows
 
 
-def run_long(n: int = 100) -> dict:
-    pr = bench_problems(n)[2]
+def run_long(n: int = 100, which: int = 2) -> dict:
+    pr = bench_problems(n)[which]
     t0 = time.perf_counter()
     solver = ScheduleSolver(pr)
     build = time.perf_counter() - t0
@@ -146,36 +145,42 @@ def run_long(n: int = 100) -> dict:
     t0 = time.perf_counter()
     res1 = solver1.solve(single)
     one = time.perf_counter() - t0
-    out = {"n": n, "build": build, "first": first, "cold": cold, "warm": warm, "single_start": one, "status": res.status,
+    out = {"name": pr.name, "n": n, "build": build, "first": first, "cold": cold, "warm": warm, "single_start": one, "status": res.status,
            "status_warm": res2.status, "iters": res.solver.iterations, "iters_warm": res2.solver.iterations,
            "runs": res.solver.multistart_runs, "ipopt_single": res1.solver.wall_time, "status_single": res1.status}
-    print(f"{n} stations: build {build:.2f} s, cold solve {cold:.3f} s ({res.solver.multistart_runs} starts, "
+    print(f"{n} stations {pr.name}: build {build:.2f} s, cold solve {cold:.3f} s ({res.solver.multistart_runs} starts, "
           f"{res.status}), one start {one:.3f} s, warm re-solve {warm:.3f} s ({res2.status})", flush=True)
     return out
 
 
 def markdown(rows: list[dict], long: dict, n: int, grid) -> str:
     lines = [
+        "Objectives are J of the NLP (smooth models, as both methods optimise it) and, in the 'exact' "
+        "columns, the same J on the exact models; the brute force is a dynamic programme over the grid "
+        "with the same objective, rate limits and station constraints (its optimum equals "
+        "`schedule_objective` of its schedule).",
+        "",
         f"### Benchmark (`python scripts/bench_solve.py`, {n} stations, brute-force grid "
         f"{grid[0]} s_t x {grid[1]} beta_t x {grid[2]} s_d = {grid[0] * grid[1] * grid[2]} points per station)",
         "",
         "| problem | NLP status | NLP objective | brute-force objective | NLP exact | brute exact | NLP time [s] "
-        "| brute time [s] | ratio | NLP starts / iterations |",
-        "|---|---|---|---|---|---|---|---|---|---|",
+        "| brute time [s] | ratio | NLP starts / iterations | NLP build [s] | brute schedule verified |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         lines.append(f"| {r['name']} | {r['status']} | {r['j_nlp']:.5g} | {r['j_bf']:.5g} | {r['jx_nlp']:.5g} | "
                      f"{r['jx_bf']:.5g} | {r['t_nlp']:.3f} | {r['t_bf']:.2f} | {r['t_bf'] / r['t_nlp']:.0f}x | "
-                     f"{r['runs']} / {r['iters']} |")
-    lines += [
-        "",
-        f"{long['n']} stations (depth ramp, lunar soil): NLP build {long['build']:.2f} s (once per structure), "
-        f"first solve {long['first']:.3f} s (creates the mapped Functions), cold solve with {long['runs']} starts {long['cold']:.3f} s ({long['status']}), a single start "
-        f"{long['single_start']:.3f} s ({long['status_single']}), warm re-solve {long['warm']:.3f} s "
-        f"({long['iters_warm']} iterations, {long['status_warm']}). Solve times include the exact-grid "
-        "multi-start selection and the exact verification.",
-        "",
-    ]
+                     f"{r['runs']} / {r['iters']} | {r['build']:.2f} | {r['bf_verified']} |")
+    lines += ["", "| 100-station problem | status | build [s] | first solve [s] | cold solve [s] (starts) "
+              "| single start [s] | warm re-solve [s] (iterations) |", "|---|---|---|---|---|---|---|"]
+    for lg in long:
+        lines.append(f"| {lg['name']} x {lg['n']} | {lg['status']} | {lg['build']:.2f} | {lg['first']:.3f} | "
+                     f"{lg['cold']:.3f} ({lg['runs']}) | {lg['single_start']:.3f} | {lg['warm']:.3f} "
+                     f"({lg['iters_warm']}) |")
+    lines += ["", "Build: the NLP structure (the per-station derivative Functions are shared by every n and "
+              "were built by the first 10-station problem). First solve: includes creating the mapped "
+              "Functions of the grid evaluation. Solve times include the exact-grid multi-start selection, "
+              "the anchor-station NLPs and the exact verification.", ""]
     return "\n".join(lines)
 
 
@@ -187,7 +192,7 @@ def main(argv=None) -> int:
     ap.add_argument("--out", default=None, help="put the markdown table into this file (between markers)")
     a = ap.parse_args(argv)
     rows = run(a.stations, tuple(a.grid))
-    long = run_long(a.long)
+    long = [run_long(a.long, 0), run_long(a.long, 2)]
     md = markdown(rows, long, a.stations, tuple(a.grid))
     print(md)
     if a.out:
