@@ -115,7 +115,8 @@ def describe(info: dict) -> str:
     d = info["diff"]
     return (f"Fx against s, by slip angle: {fx}. Locked (s = -1) Fx is {locked} N for beta = "
             f"{', '.join(f'{b:g}' for b in BETAS_DEG)} deg; Fy is 0 at beta = 0 and reaches "
-            f"{info['fy_max']:.1f} N (beta = {info['fy_max_at'][0]:g} deg, s = {info['fy_max_at'][1]:.2f}), and the sinkage that carries the load spans "
+            f"{info['fy_max']:.1f} N (beta = {info['fy_max_at'][0]:g} deg, s = {info['fy_max_at'][1]:.2f}), "
+            "and the sinkage that carries the load spans "
             f"{info['sinkage_mm'][0]:.1f}-{info['sinkage_mm'][1]:.1f} mm. Closed form and reference differ "
             f"by at most {d['Fx']:.3f} N in Fx, {d['Fy']:.3f} N in Fy, {d['torque']:.4f} N m in torque and "
             f"{1e3 * d['sinkage']:.3f} mm in sinkage (reference |Fz - load| <= {info['fz_err']:.0e} N).")
