@@ -192,7 +192,8 @@ def apply_cross_section(height_map: HeightMap, path_xy, profile) -> HeightMap:
         the lateral offset y [m] (positive to the right of travel, 0 on the path):
 
         * ``profile(lateral, arc_length)`` -> dz, numpy arrays of one shape (arc length
-          [m] along the path from the first station), or
+          [m] along the path from the first station); it is called for every node, so it
+          must return 0 beyond the section's edges, or
         * ``(y_grid, dz)``: ``y_grid`` (M,) increasing [m], ``dz`` (M,) for one section
           everywhere or (N, M) one per station, linear in y between grid points, 0 beyond
           them, and linear in arc length between stations.

@@ -94,8 +94,8 @@ def summary(soil_name: str, load: float, line: dict, mark: dict, line_at_mark: d
     diff = {k: float(np.max(np.abs(line_at_mark[k] - mark[k]))) for k, _, _ in PANELS}
     return dict(soil=soil_name, load=load, diff=diff,
                 fx_sign={b: _sign_behaviour(S_LINE, fx[i]) for i, b in enumerate(BETAS_DEG)},
-                fx_locked=[float(v) for v in fx[:, 0]], fy_max=float(line["Fy"].max()),
-                fy_max_at=_argmax_at(line["Fy"]),
+                fx_locked=[float(v) for v in fx[:, 0]], fy_beta0=float(np.abs(line["Fy"][0]).max()),
+                fy_max=float(line["Fy"].max()), fy_max_at=_argmax_at(line["Fy"]),
                 sinkage_mm=(1e3 * float(line["sinkage"].min()), 1e3 * float(line["sinkage"].max())),
                 fz_err=float(np.max(np.abs(mark["Fz"] - load))))
 
@@ -113,10 +113,11 @@ def describe(info: dict) -> str:
     fx = ", ".join(f"{b:g} deg {txt}" for b, txt in info["fx_sign"].items())
     locked = ", ".join(f"{v:.2f}" for v in info["fx_locked"])
     d = info["diff"]
-    return (f"Fx against s, by slip angle: {fx}. Locked (s = -1) Fx is {locked} N for beta = "
-            f"{', '.join(f'{b:g}' for b in BETAS_DEG)} deg; Fy is 0 at beta = 0 and reaches "
-            f"{info['fy_max']:.1f} N (beta = {info['fy_max_at'][0]:g} deg, s = {info['fy_max_at'][1]:.2f}), "
-            "and the sinkage that carries the load spans "
+    betas = ", ".join(f"{b:g}" for b in BETAS_DEG)
+    (fy_beta, fy_s) = info["fy_max_at"]
+    return (f"Fx against s, by slip angle: {fx}. Locked (s = -1) Fx is {locked} N for beta = {betas} deg. "
+            f"Fy is {info['fy_beta0']:.1g} N at beta = 0 (largest |Fy|) and peaks at {info['fy_max']:.1f} N "
+            f"(beta = {fy_beta:g} deg, s = {fy_s:.2f}); the sinkage that carries the load spans "
             f"{info['sinkage_mm'][0]:.1f}-{info['sinkage_mm'][1]:.1f} mm. Closed form and reference differ "
             f"by at most {d['Fx']:.3f} N in Fx, {d['Fy']:.3f} N in Fy, {d['torque']:.4f} N m in torque and "
             f"{1e3 * d['sinkage']:.3f} mm in sinkage (reference |Fz - load| <= {info['fz_err']:.0e} N).")
@@ -131,8 +132,10 @@ def markdown(infos: list[dict], fig_names: list[str]) -> str:
              f"beta = {', '.join(f'{b:g}' for b in BETAS_DEG)} deg. Lines: closed-form model; markers: "
              "reference (Gauss-Legendre quadrature) model; both `dynamics.wheel.evaluate_wheel`, exact "
              "variant, sinkage from the load. s is measured on the travel speed (`dynamics.kinematics`): at "
-             "beta = 90 deg the heading has no velocity component, so every s there is pure spin along the "
-             "heading and the curves hardly depend on s. Regenerate with `python scripts/plot_wheel.py`.", ""]
+             "beta = 90 deg the heading has no velocity component, so the shear displacement along the "
+             "heading, j_x = R (theta_1 - theta), does not depend on s; Fx, torque and sinkage change there "
+             "only for s > 0, through theta_m = (c1 + c2 s) theta_1, while Fy still falls with s through "
+             "the lateral shear j_y ~ 1/rho. Regenerate with `python scripts/plot_wheel.py`.", ""]
     for info, name in zip(infos, fig_names):
         lines += [f"## {info['soil']}", "", f"![wheel curves, {info['soil']}](figures/{name})", "",
                   describe(info), ""]
