@@ -244,8 +244,8 @@ def schedule_objective(problem: Problem, s_t, beta_t, s_d, *, exact: bool = Fals
 
     ev = evaluate(problem, s_t, beta_t, s_d, exact=exact)
     n = problem.n_stations
-    z_t = np.full(n, problem.fixed_sinkage) if problem.sinkage_mode == "fixed" else ev["z_t"]
-    V = np.vstack([s_t, beta_t, s_d, z_t, ev["z_df"], ev["z_dr"]])
+    z_t = np.full(n, problem.fixed_sinkage) if problem.sinkage_mode == "fixed" else ev["h0_t"]
+    V = np.vstack([s_t, beta_t, s_d, z_t, ev["h0_df"], ev["h0_dr"]])
     f = objective_terms_function(stage_key(problem, exact=exact), n)
     dt = np.diff(problem.t) if n > 1 else np.ones(1)
     terms = [float(v) for v in f(V, problem.target.z_array().T, grid_weights(problem.target.y, problem.target.weight),
@@ -495,7 +495,7 @@ def _initial_x(problem: Problem, u: np.ndarray) -> np.ndarray:
 
     ev = evaluate(problem, u[0], u[1], u[2], exact=False)
     r = problem.rover.wheel.radius
-    z = [np.nan_to_num(ev[k], nan=0.3 * r) for k in ("z_t", "z_df", "z_dr")]
+    z = [np.nan_to_num(ev[k], nan=0.3 * r) for k in ("h0_t", "h0_df", "h0_dr")]
     if problem.sinkage_mode == "fixed":
         z[0] = np.full(problem.n_stations, problem.fixed_sinkage)
     X = np.vstack([u, np.vstack(z) / Z_SCALE])

@@ -41,7 +41,8 @@ STAGE_OUTPUTS = (
     "net_traction",      # [N]
     "lateral_margin",    # [N]
     "res_t", "res_df", "res_dr",   # Fz - load of trenching / front / rear driving wheel [N]
-    "z_t", "z_df", "z_dr",         # sinkages [m]
+    "z_t", "z_df", "z_dr",         # sinkages the wheels run at [m]
+    "h0_t", "h0_df", "h0_dr",      # static sinkages (the NLP's variables; = z without slip-sinkage) [m]
     "torque_t", "torque_df", "torque_dr",  # [N m]
     "power",             # motor power of the four wheels, no regeneration [W]
     "rocker_moment",     # nose-down, trenching wheel's rocker [N m]
@@ -119,12 +120,22 @@ def _station(key: StageKey, s_t, beta_t, s_d, z_t, z_df, z_dr, loads_given: bool
     front_load = loads["front-left"]
     rear_load = loads["rear-left"]
     kw = dict(ops=ops, model=key.model)
+    # With slip-sinkage (dissertation eq. 3.29) the sinkage that carries the load is the
+    # static one, h0 at s = 0, and the wheel runs at h0 + c4 s (dynamics.wheel.wheel_state_from_load).
+    s_load_t, s_load_d = (0.0 * s_t, 0.0 * s_d) if key.slip_sinkage else (s_t, s_d)
     if loads_given:
-        z_df = wh.sinkage_from_load(key.soil, w, front_load, s_d, 0.0, **kw)
-        z_dr = wh.sinkage_from_load(key.soil, w, rear_load, s_d, 0.0, **kw)
+        z_df = wh.sinkage_from_load(key.soil, w, front_load, s_load_d, 0.0, **kw)
+        z_dr = wh.sinkage_from_load(key.soil, w, rear_load, s_load_d, 0.0, **kw)
     st_t = wh.wheel_state(soil, w, z_t, s_t, beta_t, slip_sinkage=key.slip_sinkage, **kw)
     st_df = wh.wheel_state(soil, w, z_df, s_d, 0.0, slip_sinkage=key.slip_sinkage, **kw)
     st_dr = wh.wheel_state(soil, w, z_dr, s_d, 0.0, slip_sinkage=key.slip_sinkage, **kw)
+    if key.slip_sinkage:
+        fz = (wh.wheel_state(soil, w, z_t, s_load_t, beta_t, **kw)["Fz"],
+              wh.wheel_state(soil, w, z_df, s_load_d, 0.0, **kw)["Fz"],
+              wh.wheel_state(soil, w, z_dr, s_load_d, 0.0, **kw)["Fz"])
+    else:
+        fz = (st_t["Fz"], st_df["Fz"], st_dr["Fz"])
+    h0 = (z_t, z_df, z_dr)
     states = {}
     for p in rv.WHEEL_POSITIONS:
         if p == key.trenching:
@@ -136,19 +147,20 @@ def _station(key: StageKey, s_t, beta_t, s_d, z_t, z_df, z_dr, loads_given: bool
     z_grid = tr.profile_on_grid(section["y_vertices"], section["z_vertices"], ca.DM(key.y), ops=ops)
     power = sum(rv.wheel_power(states[p], s_t if p == key.trenching else s_d, w, 1.0, ops)
                 for p in rv.WHEEL_POSITIONS)
-    return st_t, st_df, st_dr, states, forces, section, z_grid, power, loads
+    return st_t, st_df, st_dr, states, forces, section, z_grid, power, loads, fz, h0
 
 
-def _outputs(key, target, wq, speed, st_t, st_df, st_dr, forces, section, z_grid, power, loads):
+def _outputs(key, target, wq, speed, st_t, st_df, st_dr, forces, section, z_grid, power, loads, fz, h0):
     cost = profile_cost_function(key.ny)(z_grid, target, wq)
     return {
         "profile_cost": cost,
         "net_traction": forces["net_traction"],
         "lateral_margin": forces["lateral_margin"],
-        "res_t": st_t["Fz"] - loads[key.trenching],
-        "res_df": st_df["Fz"] - loads["front-left"],
-        "res_dr": st_dr["Fz"] - loads["rear-left"],
+        "res_t": fz[0] - loads[key.trenching],
+        "res_df": fz[1] - loads["front-left"],
+        "res_dr": fz[2] - loads["rear-left"],
         "z_t": st_t["sinkage"], "z_df": st_df["sinkage"], "z_dr": st_dr["sinkage"],
+        "h0_t": h0[0], "h0_df": h0[1], "h0_dr": h0[2],
         "torque_t": st_t["torque"], "torque_df": st_df["torque"], "torque_dr": st_dr["torque"],
         # wheel_power was evaluated at unit speed: power scales linearly with v.
         "power": power * speed,
@@ -172,8 +184,8 @@ def nlp_stage(key: StageKey) -> ca.Function:
     v = ca.SX.sym("v", 6)
     target, wq, speed = ca.SX.sym("target", key.ny), ca.SX.sym("w", key.ny), ca.SX.sym("speed")
     parts = _station(key, v[0], v[1], v[2], v[3], v[4], v[5], loads_given=False)
-    st_t, st_df, st_dr, _states, forces, section, z_grid, power, loads = parts
-    out = _outputs(key, target, wq, speed, st_t, st_df, st_dr, forces, section, z_grid, power, loads)
+    out = _outputs(key, target, wq, speed, *parts[:3], *parts[4:])
+    z_grid = parts[6]
     return ca.Function("nlp_stage", [v, target, wq, speed], [ca.vertcat(*[out[k] for k in STAGE_OUTPUTS]), z_grid],
                        ["v", "target", "w", "speed"], ["out", "z"])
 
@@ -189,11 +201,12 @@ def eval_stage(key: StageKey, fixed: bool) -> ca.Function:
     u = ca.SX.sym("u", 4)
     target, wq, speed = ca.SX.sym("target", key.ny), ca.SX.sym("w", key.ny), ca.SX.sym("speed")
     load_t = rv.static_loads(key.rover)[key.trenching]
-    z_t = u[3] if fixed else wh.sinkage_from_load(key.soil, key.rover.wheel, load_t, u[0], u[1],
+    s_load = 0.0 * u[0] if key.slip_sinkage else u[0]
+    z_t = u[3] if fixed else wh.sinkage_from_load(key.soil, key.rover.wheel, load_t, s_load, u[1],
                                                    ops=key.ops, model=key.model)
     parts = _station(key, u[0], u[1], u[2], z_t, None, None, loads_given=True)
-    st_t, st_df, st_dr, _states, forces, section, z_grid, power, loads = parts
-    out = _outputs(key, target, wq, speed, st_t, st_df, st_dr, forces, section, z_grid, power, loads)
+    out = _outputs(key, target, wq, speed, *parts[:3], *parts[4:])
+    z_grid = parts[6]
     return ca.Function("eval_stage", [u, target, wq, speed],
                        [ca.vertcat(*[out[k] for k in STAGE_OUTPUTS]), z_grid],
                        ["u", "target", "w", "speed"], ["out", "z"])

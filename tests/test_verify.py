@@ -96,3 +96,17 @@ def test_sinkage_and_torque_limits():
     assert rep.groups["sinkage"] == pytest.approx(np.max(deepest) - 0.005)
     assert rep.groups["torque"] == pytest.approx(np.max(ev["max_torque"]) - 0.05)
     assert math.isfinite(rep.worst_violation)
+
+
+def test_slip_sinkage_follows_the_wheel_models_load_convention():
+    # Dissertation eq. 3.29: h0 carries the load at s = 0, the wheel runs at h0 + c4 s.
+    soil = presets.soil("lunar")
+    assert soil.slip_sinkage > 0
+    p = problem(soil=soil, slip_sinkage=True)
+    ev = evaluate(p, S_T, BETA, S_D, exact=True)
+    load = rv.static_loads(ROVER)["front-right"]
+    w = evaluate_wheel(soil, ROVER.wheel, slip_ratio=S_T, slip_angle=BETA, load=np.full(3, load), slip_sinkage=True)
+    assert np.allclose(ev["z_t"], w["sinkage"], rtol=1e-9)
+    assert np.all(ev["z_t"][S_T > 0] > ev["h0_t"][S_T > 0])
+    assert np.max(np.abs(ev["res_t"])) < 1e-6 * load          # the static state carries the load
+    assert verify(p, S_T, BETA, S_D).groups["load-balance"] < 1e-6
