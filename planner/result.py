@@ -83,7 +83,10 @@ class Station:
     minus the required margin) [N], torque (largest |torque| of the four
     wheels) [N m], profile_error (weighted RMS of achieved - target) [m],
     rocker_moment (nose-down, trenching rocker) [N m], sinkage_driving
-    (deepest driving wheel) [m], net_traction [N], lateral_margin [N].
+    (deepest driving wheel) [m], net_traction [N], lateral_margin [N],
+    load_shift (load a free rocker pivot would move onto the trenching wheel,
+    +-rocker_moment / wheelbase) [N], sinkage_free_pivot (the trenching wheel's
+    sinkage under that load) [m].
     """
 
     x: float
@@ -101,6 +104,8 @@ class Station:
     sinkage_driving: float
     net_traction: float = math.nan
     lateral_margin: float = math.nan
+    load_shift: float = math.nan
+    sinkage_free_pivot: float = math.nan
 
 
 @dataclass

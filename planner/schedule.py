@@ -353,7 +353,7 @@ def grid_evaluation(problem: Problem, grid: np.ndarray, *, exact: bool = True) -
     zf = problem.fixed_sinkage if fixed else 0.0
     u = np.vstack([grid, np.full(G, zf)])
     ny = key.ny
-    out, z = eval_stage(key, fixed).map(G)(u, np.zeros((ny, G)), np.zeros((ny, 1)), problem.speed)
+    out, z, _extra = eval_stage(key, fixed).map(G)(u, np.zeros((ny, G)), np.zeros((ny, 1)), problem.speed)
     ev = unpack(np.asarray(out))
     z = np.asarray(z)                                                   # ny x G
     n = problem.n_stations
@@ -730,6 +730,7 @@ def _result(problem: Problem, status: str, message: str, u, report: Verification
                 traction_margin=float(margin), torque=float(ev["max_torque"][k]),
                 profile_error=float(math.sqrt(max(float(np.dot(wq, dz * dz)), 0.0))),
                 rocker_moment=float(ev["rocker_moment"][k]),
+                load_shift=float(ev["load_shift_t"][k]), sinkage_free_pivot=float(ev["z_free_t"][k]),
                 sinkage_driving=float(max(ev["z_df"][k], ev["z_dr"][k])),
                 net_traction=float(ev["net_traction"][k]), lateral_margin=float(ev["lateral_margin"][k])))
         achieved = ev["z"].tolist()

@@ -88,6 +88,13 @@ def grid_weights(y, weight) -> np.ndarray:
     return w / total if total > 0 else w
 
 
+#: Extra outputs of the evaluation stage (the free-pivot consequence of the rocker moment).
+EVAL_EXTRA = (
+    "load_shift_t",      # load a free rocker pivot moves onto the trenching wheel, +-M / L [N]
+    "z_free_t",          # the trenching wheel's sinkage under that load [m]
+)
+
+
 @functools.lru_cache(maxsize=16)
 def profile_cost_function(ny: int) -> ca.Function:
     """(z_achieved[ny], z_target[ny], w[ny]) -> sum w (dz / 1 mm)^2 [mm^2]."""
@@ -196,7 +203,11 @@ def eval_stage(key: StageKey, fixed: bool) -> ca.Function:
 
     Inputs: ``u`` = [s_t, beta_t, s_d, z_fixed] (z_fixed [m] is used only when
     ``fixed``: the trenching wheel held at that sinkage), ``target``, ``w``, ``speed``.
-    Outputs: ``out`` (:data:`STAGE_OUTPUTS`) and ``z`` [ny], the achieved profile.
+    Outputs: ``out`` (:data:`STAGE_OUTPUTS`), ``z`` [ny], the achieved profile, and
+    ``extra`` (:data:`EVAL_EXTRA`): the rocker moment's load transfer onto the
+    trenching wheel if the pivot were free (front wheel: +M/L, rear: -M/L,
+    :func:`dynamics.rover.rocker_load_transfer`) and the sinkage that load gives
+    -- the paper's front-versus-rear entrapment argument in numbers.
     """
     u = ca.SX.sym("u", 4)
     target, wq, speed = ca.SX.sym("target", key.ny), ca.SX.sym("w", key.ny), ca.SX.sym("speed")
@@ -207,18 +218,23 @@ def eval_stage(key: StageKey, fixed: bool) -> ca.Function:
     parts = _station(key, u[0], u[1], u[2], z_t, None, None, loads_given=True)
     out = _outputs(key, target, wq, speed, *parts[:3], *parts[4:])
     z_grid = parts[6]
+    forces = parts[4]
+    shift = (1.0 if rv.is_front(key.trenching) else -1.0) * forces["load_transfer_front"]
+    # a wheel cannot carry less than nothing: floor the shifted load at 1 % of the static load
+    shifted = key.ops.max(load_t + shift, 0.01 * load_t, 1e-3)
+    z_free = wh.sinkage_from_load(key.soil, key.rover.wheel, shifted, s_load, u[1], ops=key.ops, model=key.model)
     return ca.Function("eval_stage", [u, target, wq, speed],
-                       [ca.vertcat(*[out[k] for k in STAGE_OUTPUTS]), z_grid],
-                       ["u", "target", "w", "speed"], ["out", "z"])
+                       [ca.vertcat(*[out[k] for k in STAGE_OUTPUTS]), z_grid, ca.vertcat(shift, z_free)],
+                       ["u", "target", "w", "speed"], ["out", "z", "extra"])
 
 
-def unpack(out: np.ndarray) -> dict[str, np.ndarray]:
+def unpack(out: np.ndarray, names: tuple[str, ...] = STAGE_OUTPUTS) -> dict[str, np.ndarray]:
     """Rows of a (mapped) ``out`` matrix by output name."""
     out = np.asarray(out)
     if out.ndim == 1:
         out = out[:, None]
-    return {k: out[i] for i, k in enumerate(STAGE_OUTPUTS)}
+    return {k: out[i] for i, k in enumerate(names)}
 
 
-__all__ = ["PROFILE_SCALE", "STAGE_OUTPUTS", "StageKey", "grid_weights", "profile_cost_function", "profile_cost_matrix_function",
+__all__ = ["PROFILE_SCALE", "STAGE_OUTPUTS", "EVAL_EXTRA", "StageKey", "grid_weights", "profile_cost_function", "profile_cost_matrix_function",
            "nlp_stage", "eval_stage", "unpack"]

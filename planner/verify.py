@@ -24,7 +24,7 @@ import numpy as np
 
 from planner.problem import Interval, Problem
 from planner.result import CONSTRAINT_GROUPS
-from planner.stage import StageKey, eval_stage, grid_weights, unpack
+from planner.stage import EVAL_EXTRA, StageKey, eval_stage, grid_weights, unpack
 
 _PRETTY = {"traction": "N", "lateral": "N", "load-balance": "N", "sinkage": "m", "torque": "N m",
            "bounds": "of the span", "rates": "of the limit"}
@@ -54,8 +54,8 @@ def evaluate(problem: Problem, s_t, beta_t, s_d, *, exact: bool = True, model: s
     """Evaluate a schedule station by station (sinkages from loads).
 
     Returns a dict of arrays over stations: every name of
-    :data:`planner.stage.STAGE_OUTPUTS` plus ``z`` (achieved profiles,
-    stations x grid [m]).
+    :data:`planner.stage.STAGE_OUTPUTS` and :data:`planner.stage.EVAL_EXTRA`
+    plus ``z`` (achieved profiles, stations x grid [m]).
     """
     key = stage_key(problem, exact=exact, model=model)
     fixed = problem.sinkage_mode == "fixed"
@@ -65,8 +65,9 @@ def evaluate(problem: Problem, s_t, beta_t, s_d, *, exact: bool = True, model: s
     u = np.vstack([np.asarray(s_t, float), np.asarray(beta_t, float), np.asarray(s_d, float),
                    np.full(n, zf)])
     wq = grid_weights(problem.target.y, problem.target.weight)
-    out, z = f(u, problem.target.z_array().T, wq, problem.speed)
+    out, z, extra = f(u, problem.target.z_array().T, wq, problem.speed)
     res = unpack(np.asarray(out))
+    res.update(unpack(np.asarray(extra), EVAL_EXTRA))
     res["z"] = np.asarray(z).T
     return res
 

@@ -42,7 +42,7 @@ def test_nlp_stage_at_the_load_sinkages_matches_the_evaluation_stage(exact):
     u = np.array([0.4, 50 * DEG, 0.5, 0.0])
     tz = PROBLEM.target.z_array()[0]
     wq = grid_weights(Y, PROBLEM.target.weight)
-    out_e, z_e = eval_stage(key, False)(u, tz, wq, PROBLEM.speed)
+    out_e, z_e, _extra = eval_stage(key, False)(u, tz, wq, PROBLEM.speed)
     e = unpack(np.asarray(out_e))
     v = np.array([u[0], u[1], u[2], e["z_t"][0], e["z_df"][0], e["z_dr"][0]])
     out_n, z_n = nlp_stage(key)(v, tz, wq, PROBLEM.speed)

@@ -110,3 +110,12 @@ def test_slip_sinkage_follows_the_wheel_models_load_convention():
     assert np.all(ev["z_t"][S_T > 0] > ev["h0_t"][S_T > 0])
     assert np.max(np.abs(ev["res_t"])) < 1e-6 * load          # the static state carries the load
     assert verify(p, S_T, BETA, S_D).groups["load-balance"] < 1e-6
+
+
+def test_a_free_pivot_would_move_the_rocker_moment_onto_the_trenching_wheel():
+    # front trenching wheel: +M / L; rear: -M / L (M nose-down); its sinkage follows its load
+    for position, sign in (("front-right", 1.0), ("rear-right", -1.0)):
+        ev = evaluate(problem(trenching_wheel=position), S_T, BETA, S_D, exact=True)
+        assert np.allclose(ev["load_shift_t"], sign * ev["rocker_moment"] / ROVER.wheelbase)
+        deeper = ev["load_shift_t"] > 0
+        assert np.all((ev["z_free_t"] > ev["z_t"]) == deeper)
