@@ -166,3 +166,10 @@ def test_schedule_objective_is_the_nlp_objective(reachable):
     j = schedule_objective(p, *u)
     assert j["objective"] == pytest.approx(r.solver.objective, rel=1e-4, abs=1e-6)
     assert math.isfinite(schedule_objective(p, *u, exact=True)["objective"])
+
+
+def test_an_iteration_limit_is_reported_as_not_converged_not_as_a_result():
+    r = solve(base_problem(solver=SolverOptions(multistart=1, max_iter=2)))
+    assert r.status == "not-converged" and not r.success
+    assert r.message.startswith("IPOPT returned Maximum_Iterations_Exceeded")
+    assert r.stations and np.all(np.isfinite(r.column("traction_margin")))
