@@ -615,11 +615,8 @@ class ScheduleSolver:
                 msg += f" after {rounds} back-off round(s)"
         elif best["ok"]:
             status, msg = "verification-failed", report.message()
-        elif _infeasible(best["status"]) or station_limits_fine(problem):
-            status, msg = "infeasible", diagnose(problem, report)
         else:
-            status = "not-converged"
-            msg = f"IPOPT returned {best['status']} after {best['iter']} iterations; {report.message()}"
+            status, msg = _failure(problem, best, report)
         return _result(problem, status, msg, _schedule(best["x"], problem.n_stations), report, stats, ws)
 
     def _verify(self, problem, x) -> VerificationReport:
@@ -693,19 +690,24 @@ def station_limits_fine(problem: Problem) -> list[str]:
     return station_limits(problem, fine, grid_evaluation(problem, fine, exact=True))
 
 
-def diagnose(problem: Problem, report: VerificationReport | None) -> str:
-    """Name the violated constraint group of an infeasible problem and by how much.
+def _failure(problem: Problem, best: dict, report: VerificationReport) -> tuple[str, str]:
+    """Status and message when IPOPT did not succeed.
 
-    Station-local limits first (a fine exact grid); if each is reachable, the
-    groups cannot be met together with the rate limits, and the NLP's last
-    point names the worst group.
+    "infeasible" needs evidence: a station-local limit that no point of a fine
+    exact grid meets. That is a complete certificate up to the grid's
+    resolution: the station-local limits are the same at every station (the
+    physics does not depend on the target) and a constant schedule meets every
+    rate limit, so the stations cannot be feasible alone yet infeasible together.
+    Anything else is "not-converged" with IPOPT's return status.
     """
-    parts = station_limits_fine(problem)
-    if parts:
-        return "; ".join(parts)
-    if report is not None and not report.passed:
-        return f"rates: the constraints cannot be met together with the rate limits; at IPOPT's last point {report.message()}"
-    return "IPOPT found no feasible point although the exact grid has one; try more multistart"
+    limits = station_limits_fine(problem)
+    if limits:
+        return "infeasible", "; ".join(limits)
+    if _infeasible(best["status"]):
+        return "not-converged", (f"IPOPT returned {best['status']} on the smooth model although the exact grid "
+                                 f"has feasible points (raise solver.sharpness or multistart); at its last point "
+                                 f"{report.message()}")
+    return "not-converged", f"IPOPT returned {best['status']} after {best['iter']} iterations; {report.message()}"
 
 
 def _result(problem: Problem, status: str, message: str, u, report: VerificationReport | None,
@@ -766,4 +768,4 @@ def solve(problem: Problem, *, warm_start: WarmStart | None = None, progress: bo
 
 
 __all__ = ["ScheduleSolver", "solve", "WarmStart", "StructureKey", "structure_key", "coarse_grid",
-           "grid_evaluation", "station_objective", "schedule_objective", "objective_terms_function", "station_penalty", "station_limits", "diagnose", "Z_SCALE"]
+           "grid_evaluation", "station_objective", "schedule_objective", "objective_terms_function", "station_penalty", "station_limits", "Z_SCALE"]
