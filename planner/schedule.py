@@ -28,19 +28,29 @@ bounds), and between stations |delta| <= rate limit x dt.
 Structure and parameters: the NLP is built once per structure (number of
 stations, lateral grid, trenching wheel, sinkage mode, soil, rover, wheel
 model, sharpness; :class:`StructureKey`) and cached; the targets, grid
-weights, objective weights, station times and spacings, speed and fixed
-sinkage are nlpsol parameters, the bounds are passed at solve time. One
-casadi Function per station (wheel + trench + rover, :mod:`planner.stage`) is
-mapped over the stations.
+weights, objective weights, station times and spacings and speed are nlpsol
+parameters, the bounds (slip limits, margins, fixed sinkage) are passed at
+solve time. One SX Function per station (wheel + trench + rover,
+:mod:`planner.stage`) gives the station's value, Jacobian, gradient and
+Lagrangian Hessian; they are mapped over the stations and handed to IPOPT as
+``grad_f`` / ``jac_g`` / ``hess_lag`` (block-diagonal plus the quadratic
+smoothness and linear rate terms), so the derivatives cost n x one station.
 
-Robustness: a multi-start from a coarse (s, beta, s_d) grid evaluated on the
-EXACT models (per-station objective and constraints pick the starts), warm
-starts, and an exact-model back-off: when the exact verification finds a
+Starts: a coarse (s, beta, s_d) grid evaluated on the EXACT models scores
+every station; a few anchor stations (one per distinct target, at most
+``MAX_ANCHORS``) are solved alone as one-station NLPs from their best grid
+points (the multi-start against poor local minima); every station starts from
+the best anchor solution or the interpolation between anchors, and the full
+NLP starts there in IPOPT's warm-start mode. The coarse-grid schedules are
+tried only if that fails. ``warm_start`` (a :class:`WarmStart` of the same
+structure) replaces all of this by one warm-started run.
+
+Robustness: an exact-model back-off -- when the exact verification finds a
 station short of traction (or over a torque / sinkage limit) by delta, that
-station's NLP bound is tightened by delta + tolerance and the NLP re-solved
-from its own solution (at most ``BACKOFF_ROUNDS`` times). An infeasible
-problem is diagnosed on the exact grid: the message names the violated group,
-by how much, and where.
+station's NLP bound is tightened by delta + 2 tol and the NLP re-solved from
+its own solution (at most ``BACKOFF_ROUNDS`` times). Infeasibility is
+certified on a fine exact grid (:func:`station_limits`): the message names the
+violated group and by how much.
 """
 
 from __future__ import annotations
