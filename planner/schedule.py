@@ -674,7 +674,7 @@ def station_limits(problem: Problem, grid: np.ndarray, ev: dict) -> list[str]:
             parts.append(
                 f"traction: best achievable net traction {t:.3g} N < margin {c.traction_margin:.3g} N at every "
                 f"station (at s_t {grid[0, best]:.2f}, beta_t {grid[1, best] / DEG:.0f} deg, s_d "
-                f"{grid[2, best]:.2f}); driving wheels can pull at most {np.nanmax(ev['driving_pull']):.3g} N "
+                f"{grid[2, best]:.2f}, exact-model grid search); driving wheels can pull at most {np.nanmax(ev['driving_pull']):.3g} N "
                 f"against at least {np.nanmin(ev['trenching_resistance']):.3g} N trenching resistance")
         lat = np.nanmax(ev["lateral_margin"])
         if lat < 0:

@@ -173,3 +173,21 @@ def test_an_iteration_limit_is_reported_as_not_converged_not_as_a_result():
     assert r.status == "not-converged" and not r.success
     assert r.message.startswith("IPOPT returned Maximum_Iterations_Exceeded")
     assert r.stations and np.all(np.isfinite(r.column("traction_margin")))
+
+
+def test_exact_shortfalls_are_backed_off_and_re_solved(monkeypatch):
+    # Make the "exact" check demand 0.05 N more traction than the NLP: the solver must
+    # tighten the stations it finds short and re-solve until the check passes.
+    import planner.schedule as sched
+
+    def stricter(problem, *u, **kw):
+        c = dataclasses.replace(problem.constraints, traction_margin=problem.constraints.traction_margin + 0.05)
+        return verify(dataclasses.replace(problem, constraints=c), *u, **kw)
+
+    monkeypatch.setattr(sched, "verify", stricter)
+    # near the most this rover can pull on Toyoura sand (~6.6 N), so the margin is active
+    p = base_problem(constraints=Constraints(traction_margin=6.4, slip_angle_t=Interval(0, 90 * DEG)))
+    r = sched.solve(p)
+    assert r.status == "success", r.message
+    assert "back-off round" in r.message
+    assert np.all(r.column("net_traction") >= 6.45 - 1e-3)
