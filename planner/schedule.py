@@ -81,8 +81,6 @@ NV = 6
 BACKOFF_ROUNDS = 3
 #: Largest number of anchor stations solved alone to start the full NLP.
 MAX_ANCHORS = 5
-#: Up to this many stations the full NLP is also started from the coarse-grid schedules.
-FULL_MULTISTART_MAX_N = 0
 #: Iteration limit of the one-station anchor NLPs (they converge in ~10-30 when feasible).
 STATION_MAX_ITER = 150
 #: (s_t, beta_t, s_d) points of the exact grid that certifies station-local infeasibility.
@@ -575,9 +573,8 @@ class ScheduleSolver:
                     stats = SolverStats(sum(r["iter"] for r in runs), runs[-1]["status"] if runs else "not-run",
                                         time.perf_counter() - t0, math.nan, len(runs))
                     return _result(problem, "infeasible", "; ".join(limits), u, rep, stats)
-            starts = [u0] if u0 is not None else []
-            if u0 is None or problem.n_stations <= FULL_MULTISTART_MAX_N:
-                starts += _starts(problem, grid, ev, max(problem.solver.multistart, 1))
+            # the anchor schedule first; the coarse-grid schedules only if it fails
+            starts = ([u0] if u0 is not None else []) + _starts(problem, grid, ev, max(problem.solver.multistart, 1))
             for u in starts:
                 x0 = _initial_x(problem, u)
                 if u is starts[0] and u0 is not None:
@@ -590,7 +587,7 @@ class ScheduleSolver:
                 runs[-1]["full"] = True
                 if progress:
                     print(f"  start {len(runs)}: {runs[-1]['status']} f = {runs[-1]['f']:.6g}", flush=True)
-                if problem.n_stations > FULL_MULTISTART_MAX_N and runs[-1]["ok"]:
+                if runs[-1]["ok"]:
                     break
         iters = sum(r["iter"] for r in runs)
         n_runs = len(runs)
