@@ -333,6 +333,7 @@ def _options(problem: Problem) -> tuple:
 
 # -- multi-start ---------------------------------------------------------------
 def _grid(iv, points, lo_cap=-np.inf, hi_cap=np.inf):
+    """``points`` values across the interval ``iv`` (clipped to the caps)."""
     lo, hi = max(iv.lo, lo_cap), min(iv.hi, hi_cap)
     return np.unique(np.linspace(lo, hi, points)) if hi > lo else np.array([lo])
 
@@ -350,8 +351,8 @@ def coarse_grid(problem: Problem, n_s: int = 7, n_beta: int = 7, n_d: int = 5) -
 def grid_evaluation(problem: Problem, grid: np.ndarray, *, exact: bool = True) -> dict:
     """Station-independent physics of every grid point (sinkages from loads), 1 x G rows.
 
-    The profile costs against each station's target are then a mapped
-    :func:`planner.stage.profile_cost_function` evaluation: ``cost`` is n x G.
+    The profile costs of every grid point against every station's target come
+    from :func:`planner.stage.profile_cost_matrix_function`: ``cost`` is n x G.
     """
     from planner.stage import profile_cost_matrix_function
 
@@ -372,12 +373,16 @@ def grid_evaluation(problem: Problem, grid: np.ndarray, *, exact: bool = True) -
     return ev
 
 
-def station_penalty(problem: Problem, ev: dict, backoff: float = 0.0) -> np.ndarray:
-    """Station-local constraint violation of grid points (0 = feasible), 1 x G [N-ish]."""
+def station_penalty(problem: Problem, ev: dict) -> np.ndarray:
+    """Station-local constraint violation of grid points (0 = feasible), 1 x G.
+
+    Newtons for traction and lateral; torque excess x 10 / (N m) and sinkage
+    excess x 1000 / m, so a millimetre or 0.1 N m weighs like a newton.
+    """
     c = problem.constraints
     v = np.zeros_like(ev["net_traction"])
     if c.enforce_traction:
-        v += np.maximum(c.traction_margin + backoff - ev["net_traction"], 0.0)
+        v += np.maximum(c.traction_margin - ev["net_traction"], 0.0)
         v += np.maximum(-ev["lateral_margin"], 0.0)
     tq = np.maximum.reduce([np.abs(ev["torque_t"]), np.abs(ev["torque_df"]), np.abs(ev["torque_dr"])])
     if math.isfinite(c.max_torque):
