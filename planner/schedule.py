@@ -59,6 +59,7 @@ import dataclasses
 import functools
 import hashlib
 import math
+import sys
 import time
 from dataclasses import dataclass
 
@@ -482,7 +483,7 @@ def _anchor_start(problem: Problem, grid: np.ndarray, ev: dict, sub: "ScheduleSo
         if ok:
             best.append((k, _schedule(min(ok, key=lambda r: r["f"])["x"], 1)[:, 0]))
     if progress:
-        print(f"  anchors {anchors}: {len(runs)} one-station runs", flush=True)
+        print(f"  anchors {anchors}: {len(runs)} one-station runs", file=sys.stderr, flush=True)
     if not best:
         return None, runs
     xs = problem.x[[k for k, _ in best]]
@@ -591,7 +592,7 @@ class ScheduleSolver:
                     runs.append(self._run(problem, x0, p, bnds))
                 runs[-1]["full"] = True
                 if progress:
-                    print(f"  start {len(runs)}: {runs[-1]['status']} f = {runs[-1]['f']:.6g}", flush=True)
+                    print(f"  start {len(runs)}: {runs[-1]['status']} f = {runs[-1]['f']:.6g}", file=sys.stderr, flush=True)
                 if runs[-1]["ok"]:
                     break
         iters = sum(r["iter"] for r in runs)
