@@ -461,21 +461,27 @@ def _anchor_start(problem: Problem, grid: np.ndarray, ev: dict, sub: "ScheduleSo
     """Multi-start at a few anchor stations alone, then a start for every station (3 x n).
 
     Each anchor station is solved as a one-station NLP (one cached structure,
-    a few milliseconds per run) from its best exact-grid points; every station
-    then starts from whichever anchor solution -- or their interpolation along
-    the trench -- scores best there on the exact models.
+    a few milliseconds per run): the first from its ``multistart`` best
+    exact-grid points, the next ones from the previous anchor's solution (the
+    targets change gradually along a trench) and half as many grid points.
+    Every station then starts from whichever anchor solution -- or their
+    interpolation along the trench -- scores best there on the exact models.
     """
     from planner.verify import evaluate
 
     score = station_objective(problem, ev) + 1e3 * station_penalty(problem, ev)[None, :]
     anchors = _anchor_stations(problem)
+    m = max(problem.solver.multistart, 1)
     runs, best = [], []
     for k in anchors:
         sp = station_problem(problem, k)
         p, bnds = sub.nlp.params(sp), sub.nlp.bounds(sp, {})
+        seeds = [grid[:, j:j + 1] for j in _top_points(score[k], grid, m if not best else max(m // 2, 1))]
+        if best:
+            seeds.insert(0, best[-1][1][:, None])
         cand = []
-        for j in _top_points(score[k], grid, max(problem.solver.multistart, 1)):
-            r = sub._run(sp, _initial_x(sp, grid[:, j:j + 1]), p, bnds)
+        for u in seeds:
+            r = sub._run(sp, _initial_x(sp, u), p, bnds)
             r["full"] = False
             runs.append(r)
             cand.append(r)
