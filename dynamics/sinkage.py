@@ -17,6 +17,7 @@ expression of (W, s, beta): C2 where Fz is, and usable inside an NLP.
 
 from __future__ import annotations
 
+import functools
 import math
 
 import casadi as ca
@@ -62,3 +63,18 @@ def newton_sinkage(fz: ca.Function, wheel: Wheel, load, slip_ratio, slip_angle, 
         step = ops.clip((log_w - ca.log(f)) / slope, -MAX_LOG_STEP, MAX_LOG_STEP, 0.05)
         ell = ops.min(ell + step, log_max, 1e-3)
     return ca.exp(ell)
+
+
+@functools.lru_cache(maxsize=None)
+def load_function(state, soil: Soil, wheel: Wheel, ops: Ops) -> ca.Function:
+    """(sinkage, slip_ratio, slip_angle) -> (Fz, dFz/dsinkage) of a wheel model, for :func:`newton_sinkage`.
+
+    ``state(soil, wheel, sinkage, slip_ratio, slip_angle, ops) -> dict`` is the
+    model's fixed-sinkage state (closed form or reference); cached per model,
+    soil, wheel and variant.
+    """
+    z, s, b = ca.SX.sym("sinkage"), ca.SX.sym("slip_ratio"), ca.SX.sym("slip_angle")
+    fz = state(soil, wheel, z, s, b, ops)["Fz"]
+    name = getattr(state, "__name__", "wheel").replace("_state", "") + "_fz"
+    return ca.Function(name, [z, s, b], [fz, ca.jacobian(fz, z)])
+

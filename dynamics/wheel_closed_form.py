@@ -27,7 +27,6 @@ the smooth variant.
 
 from __future__ import annotations
 
-import functools
 import math
 
 import casadi as ca
@@ -35,7 +34,7 @@ import casadi as ca
 from .branching import Ops
 from .contact import Contact, contact
 from .params import Soil, Wheel
-from .sinkage import bekker_sinkage, newton_sinkage
+from .sinkage import bekker_sinkage, load_function, newton_sinkage
 from .wheel_forces import Moments, Profile, assemble, profile
 
 CLOSED_FORM_NEWTON_STEPS = 3
@@ -87,15 +86,7 @@ def closed_form_state(soil: Soil, wheel: Wheel, sinkage, slip_ratio, slip_angle,
     return assemble(soil, wheel, c, m, ops)
 
 
-@functools.lru_cache(maxsize=None)
-def closed_form_fz(soil: Soil, wheel: Wheel, ops: Ops) -> ca.Function:
-    """(sinkage, slip_ratio, slip_angle) -> (Fz, dFz/dsinkage) of the closed form."""
-    z, s, b = ca.SX.sym("sinkage"), ca.SX.sym("slip_ratio"), ca.SX.sym("slip_angle")
-    fz = closed_form_state(soil, wheel, z, s, b, ops)["Fz"]
-    return ca.Function("closed_form_fz", [z, s, b], [fz, ca.jacobian(fz, z)])
-
-
 def closed_form_sinkage(soil: Soil, wheel: Wheel, load, slip_ratio, slip_angle, ops: Ops):
     """Sinkage [m] with closed-form Fz = load [N]: Bekker's estimate + unrolled Newton steps."""
-    return newton_sinkage(closed_form_fz(soil, wheel, ops), wheel, load, slip_ratio, slip_angle,
+    return newton_sinkage(load_function(closed_form_state, soil, wheel, ops), wheel, load, slip_ratio, slip_angle,
                           bekker_sinkage(soil, wheel, load), CLOSED_FORM_NEWTON_STEPS, ops)

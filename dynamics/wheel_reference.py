@@ -28,7 +28,7 @@ import numpy as np
 from .branching import Ops
 from .contact import contact
 from .params import Soil, Wheel
-from .sinkage import newton_sinkage
+from .sinkage import load_function, newton_sinkage
 from .wheel_closed_form import closed_form_sinkage
 from .wheel_forces import Moments, assemble, moments_from_samples, profile
 
@@ -74,14 +74,6 @@ def reference_state(soil: Soil, wheel: Wheel, sinkage, slip_ratio, slip_angle, o
     return assemble(soil, wheel, c, m, ops)
 
 
-@functools.lru_cache(maxsize=None)
-def reference_fz(soil: Soil, wheel: Wheel, ops: Ops) -> ca.Function:
-    """(sinkage, slip_ratio, slip_angle) -> (Fz, dFz/dsinkage) of the reference model."""
-    z, s, b = ca.SX.sym("sinkage"), ca.SX.sym("slip_ratio"), ca.SX.sym("slip_angle")
-    fz = reference_state(soil, wheel, z, s, b, ops)["Fz"]
-    return ca.Function("reference_fz", [z, s, b], [fz, ca.jacobian(fz, z)])
-
-
 def reference_sinkage(soil: Soil, wheel: Wheel, load, slip_ratio, slip_angle, ops: Ops):
     """Sinkage [m] with reference Fz = load [N].
 
@@ -90,5 +82,5 @@ def reference_sinkage(soil: Soil, wheel: Wheel, load, slip_ratio, slip_angle, op
     rounding level where a root exists below the axle).
     """
     start = closed_form_sinkage(soil, wheel, load, slip_ratio, slip_angle, ops)
-    return newton_sinkage(reference_fz(soil, wheel, ops), wheel, load, slip_ratio, slip_angle,
+    return newton_sinkage(load_function(reference_state, soil, wheel, ops), wheel, load, slip_ratio, slip_angle,
                           start, REFERENCE_NEWTON_STEPS, ops)

@@ -35,7 +35,7 @@ from dynamics.presets import soil, wheel  # noqa: E402
 from dynamics.trench import classify_shape, evaluate_trench, trench_profile  # noqa: E402
 from dynamics.trench_flow import HIGH_SPLIT_ANGLE, LOW_ANGLE  # noqa: E402
 from dynamics.wheel import evaluate_wheel  # noqa: E402
-from planner.commands.profile import draw_cross_section  # noqa: E402
+from planner.section_plot import draw_cross_section  # noqa: E402
 from planner.io import atomic_savefig, atomic_write_text  # noqa: E402
 
 SOIL, WHEEL = soil("icra2019"), wheel("k10-mini")

@@ -13,7 +13,7 @@ import json
 import math
 import sys
 
-from planner.cli import UsageError
+from planner.commands.common import add_wheel_state_arguments, ops_from_args
 
 #: (label, unit, scale from SI) for the table.
 _TABLE = {
@@ -34,32 +34,10 @@ _LOAD_TOLERANCE = 0.01
 def add_arguments(p: argparse.ArgumentParser) -> None:
     from dynamics.wheel import MODELS
 
-    p.add_argument("--soil", default="icra2019", help="soil preset (default icra2019)")
-    p.add_argument("--wheel", default="k10-mini", help="wheel preset (default k10-mini)")
-    given = p.add_mutually_exclusive_group(required=True)
-    given.add_argument("--load", type=float, metavar="N", help="vertical load on the wheel [N]")
-    given.add_argument("--sinkage", type=float, metavar="M", help="fixed sinkage [m]")
-    p.add_argument("--slip", type=float, required=True, metavar="S", help="slip ratio s in [-1, 1)")
-    p.add_argument("--slip-angle-deg", type=float, default=0.0, metavar="DEG",
-                   help="slip angle beta in [-90, 90] deg (default 0)")
+    add_wheel_state_arguments(p, slip_angle_required=False)
     p.add_argument("--model", choices=MODELS, default="closed-form", help="evaluation model (default closed-form)")
-    p.add_argument("--smooth", action="store_true", help="smooth (C2) variant instead of the exact one")
-    p.add_argument("--sharpness", type=float, metavar="K", help="sharpness of the smooth variant (default 1)")
     p.add_argument("--slip-sinkage", action="store_true", help="slip-sinkage h = h0 + c4 s (dissertation eq. 3.29)")
     p.add_argument("--json", action="store_true", help="print one JSON object (SI units)")
-
-
-def _ops(args: argparse.Namespace):
-    from dynamics.branching import EXACT, Ops
-
-    if args.sharpness is not None and not args.smooth:
-        raise UsageError("trenchplan wheel: --sharpness needs --smooth")
-    if not args.smooth:
-        return EXACT
-    k = 1.0 if args.sharpness is None else args.sharpness
-    if not (k > 0 and math.isfinite(k)):
-        raise UsageError(f"trenchplan wheel: --sharpness = {k:g} is out of range: allowed (0, inf)")
-    return Ops.smooth(k)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -67,7 +45,7 @@ def run(args: argparse.Namespace) -> int:
     from dynamics.presets import soil, wheel
     from dynamics.wheel import evaluate_wheel
 
-    ops = _ops(args)
+    ops = ops_from_args(args, "wheel")
     out = evaluate_wheel(
         soil(args.soil), wheel(args.wheel), slip_ratio=args.slip, slip_angle=args.slip_angle_deg * DEG,
         sinkage=args.sinkage, load=args.load, ops=ops, model=args.model, slip_sinkage=args.slip_sinkage,

@@ -1,0 +1,38 @@
+"""Arguments shared by the one-wheel commands (``wheel`` and ``profile``)."""
+
+from __future__ import annotations
+
+import argparse
+import math
+
+from planner.cli import UsageError
+
+
+def add_wheel_state_arguments(p: argparse.ArgumentParser, *, slip_angle_required: bool) -> None:
+    """--soil, --wheel, exactly one of --load / --sinkage, --slip, --slip-angle-deg, --smooth, --sharpness."""
+    p.add_argument("--soil", default="icra2019", help="soil preset (default icra2019)")
+    p.add_argument("--wheel", default="k10-mini", help="wheel preset (default k10-mini)")
+    given = p.add_mutually_exclusive_group(required=True)
+    given.add_argument("--load", type=float, metavar="N", help="vertical load on the wheel [N]: sinkage from the wheel model")
+    given.add_argument("--sinkage", type=float, metavar="M", help="fixed sinkage h0 [m], as on the paper's testbed")
+    p.add_argument("--slip", type=float, required=True, metavar="S", help="slip ratio s in [-1, 1)")
+    p.add_argument("--slip-angle-deg", type=float, metavar="DEG", required=slip_angle_required,
+                   default=None if slip_angle_required else 0.0,
+                   help="slip angle beta [deg] in [-90, 90], > 0 wheel turned right of travel"
+                   + ("" if slip_angle_required else " (default 0)"))
+    p.add_argument("--smooth", action="store_true", help="smooth (C2) variant instead of the exact one")
+    p.add_argument("--sharpness", type=float, metavar="K", help="sharpness of the smooth variant (default 1)")
+
+
+def ops_from_args(args: argparse.Namespace, command: str):
+    """The exact or smooth :class:`dynamics.branching.Ops` the arguments ask for."""
+    from dynamics.branching import EXACT, Ops
+
+    if args.sharpness is not None and not args.smooth:
+        raise UsageError(f"trenchplan {command}: --sharpness needs --smooth")
+    if not args.smooth:
+        return EXACT
+    k = 1.0 if args.sharpness is None else args.sharpness
+    if not (k > 0 and math.isfinite(k)):
+        raise UsageError(f"trenchplan {command}: --sharpness = {k:g} is out of range: allowed (0, inf)")
+    return Ops.smooth(k)
