@@ -72,7 +72,7 @@ from dynamics.trench import classify_shape
 from planner.problem import Problem, Target
 from planner.result import Profiles, Result, SolverStats, Station, Verification, WarmStart
 from planner.stage import STAGE_OUTPUTS, StageKey, eval_stage, grid_weights, nlp_stage, unpack
-from planner.verify import VerificationReport, stage_key, station_weights, verify
+from planner.verify import VerificationReport, nlp_target, stage_key, station_weights, verify
 
 #: Sinkage variables are scaled by this [m].
 Z_SCALE = 0.01
@@ -112,7 +112,8 @@ class StructureKey:
 
 
 def structure_key(problem: Problem) -> StructureKey:
-    return StructureKey(stage_key(problem, exact=False), problem.n_stations, problem.sinkage_mode)
+    return StructureKey(stage_key(problem, exact=False, weighted_only=True), problem.n_stations,
+                        problem.sinkage_mode)
 
 
 # -- constraint rows ---------------------------------------------------------
@@ -180,10 +181,10 @@ class _NLP:
     # -- numbers of one problem ---------------------------------------------
     def params(self, problem: Problem) -> np.ndarray:
         n = problem.n_stations
-        wq = grid_weights(problem.target.y, problem.target.weight)
+        tz, wq = nlp_target(problem)
         dt = np.diff(problem.t) if n > 1 else np.ones(1)
         w = problem.weights
-        return np.concatenate([problem.target.z_array().T.ravel(order="F"), wq, dt,
+        return np.concatenate([tz.ravel(order="F"), wq, dt,
                                station_weights(problem), [problem.speed],
                                [w.profile, w.smoothness, w.energy]])
 
@@ -255,10 +256,10 @@ def schedule_objective(problem: Problem, s_t, beta_t, s_d, *, exact: bool = Fals
     n = problem.n_stations
     z_t = np.full(n, problem.fixed_sinkage) if problem.sinkage_mode == "fixed" else ev["h0_t"]
     V = np.vstack([s_t, beta_t, s_d, z_t, ev["h0_df"], ev["h0_dr"]])
-    f = objective_terms_function(stage_key(problem, exact=exact), n)
+    f = objective_terms_function(stage_key(problem, exact=exact, weighted_only=True), n)
     dt = np.diff(problem.t) if n > 1 else np.ones(1)
-    terms = [float(v) for v in f(V, problem.target.z_array().T, grid_weights(problem.target.y, problem.target.weight),
-                                 dt, station_weights(problem), problem.speed)]
+    tz, wq = nlp_target(problem)
+    terms = [float(v) for v in f(V, tz, wq, dt, station_weights(problem), problem.speed)]
     w = problem.weights
     total = w.profile * terms[0] + w.smoothness * terms[1] + w.energy * terms[2]
     return {"objective": total, "profile": terms[0], "smoothness": terms[1], "energy": terms[2]}

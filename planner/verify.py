@@ -30,13 +30,40 @@ _PRETTY = {"traction": "N", "lateral": "N", "load-balance": "N", "sinkage": "m",
            "bounds": "of the span", "rates": "of the limit"}
 
 
-def stage_key(problem: Problem, *, exact: bool, model: str | None = None) -> StageKey:
-    """StageKey of ``problem`` for the exact or the NLP's smooth variant."""
+def weighted_points(problem: Problem) -> np.ndarray:
+    """Indices of the lateral grid points with a positive target weight (all if none is).
+
+    Points of zero weight add nothing to the profile mismatch, so the NLP
+    samples the trench model only at these (same objective, smaller stage).
+    """
+    idx = np.flatnonzero(np.asarray(problem.target.weight, dtype=float) > 0)
+    return idx if idx.size else np.arange(len(problem.target.y))
+
+
+def stage_key(problem: Problem, *, exact: bool, model: str | None = None, weighted_only: bool = False) -> StageKey:
+    """StageKey of ``problem`` for the exact or the NLP's smooth variant.
+
+    ``weighted_only``: the lateral grid reduced to :func:`weighted_points` (the NLP's stage).
+    """
+    y = np.asarray(problem.target.y, dtype=float)
+    if weighted_only:
+        y = y[weighted_points(problem)]
     return StageKey(
         soil=problem.soil, rover=problem.rover, trenching=problem.trenching_wheel,
-        y=tuple(float(v) for v in problem.target.y), model=model or problem.solver.model,
+        y=tuple(float(v) for v in y), model=model or problem.solver.model,
         sharpness=None if exact else float(problem.solver.sharpness), slip_sinkage=problem.slip_sinkage,
     )
+
+
+def nlp_target(problem: Problem) -> tuple[np.ndarray, np.ndarray]:
+    """(target z [ny' x n], weights [ny']) on the NLP's weighted grid points.
+
+    The weights are the full grid's trapezoid weights (:func:`planner.stage.grid_weights`)
+    restricted to those points, so the mismatch equals the full grid's.
+    """
+    idx = weighted_points(problem)
+    wq = grid_weights(problem.target.y, problem.target.weight)
+    return problem.target.z_array().T[idx], wq[idx]
 
 
 def station_weights(problem: Problem) -> np.ndarray:
@@ -168,4 +195,4 @@ def _loads(problem: Problem) -> dict:
     return static_loads(problem.rover)
 
 
-__all__ = ["stage_key", "station_weights", "evaluate", "verify", "VerificationReport"]
+__all__ = ["weighted_points", "nlp_target", "stage_key", "station_weights", "evaluate", "verify", "VerificationReport"]

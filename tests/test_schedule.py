@@ -89,7 +89,7 @@ def test_warm_start_reproduces_the_optimum_in_one_run(reachable):
 
 def test_the_nlp_is_built_once_per_structure():
     a = base_problem()
-    b = base_problem(target=targets.depth_width_target(Y, X4, depth=0.006, width=0.05),
+    b = base_problem(target=targets.depth_width_target(Y, X4, depth=0.006, width=0.06),
                      constraints=Constraints(traction_margin=1.0))
     c = base_problem(stations=X4[:3], target=targets.depth_width_target(Y, X4[:3], depth=0.01, width=0.06))
     assert ScheduleSolver(a).nlp is ScheduleSolver(b).nlp
@@ -160,11 +160,21 @@ def test_more_starts_never_worsen_the_objective():
     assert many.solver.objective <= one.solver.objective + 1e-6
 
 
+def test_a_partly_weighted_target_gives_the_full_grid_mismatch():
+    p = base_problem()                                          # weight 0 outside the trench span
+    assert 0 < np.count_nonzero(p.target.weight) < len(Y)
+    u = np.array([[0.3] * 4, [0.5] * 4, [0.5] * 4])
+    j = schedule_objective(p, *u)
+    assert j["profile"] == pytest.approx(np.mean(evaluate(p, *u, exact=False)["profile_cost"]), rel=1e-9)
+
+
 def test_schedule_objective_is_the_nlp_objective(reachable):
     p, r = reachable
     u = np.vstack([r.column("s_t"), r.column("beta_t_deg") * DEG, r.column("s_d")])
     j = schedule_objective(p, *u)
     assert j["objective"] == pytest.approx(r.solver.objective, rel=1e-4, abs=1e-6)
+    # the NLP samples only the weighted grid points: the same mismatch as the full grid
+    assert j["profile"] == pytest.approx(np.mean(evaluate(p, *u, exact=False)["profile_cost"]), rel=1e-9)
     assert math.isfinite(schedule_objective(p, *u, exact=True)["objective"])
 
 
