@@ -340,7 +340,7 @@ def _grid(iv, points, lo_cap=-np.inf, hi_cap=np.inf):
     return np.unique(np.linspace(lo, hi, points)) if hi > lo else np.array([lo])
 
 
-def coarse_grid(problem: Problem, n_s: int = 7, n_beta: int = 7, n_d: int = 5) -> np.ndarray:
+def coarse_grid(problem: Problem, n_s: int = 7, n_beta: int = 13, n_d: int = 5) -> np.ndarray:
     """Coarse (s_t, beta_t, s_d) grid inside the bounds, 3 x G."""
     c = problem.constraints
     s = _grid(c.slip_ratio_t, n_s, hi_cap=0.9)
@@ -447,14 +447,32 @@ def station_problem(problem: Problem, k: int) -> Problem:
 
 
 def _top_points(score: np.ndarray, grid: np.ndarray, count: int) -> list[int]:
-    """Indices of the ``count`` best grid points with distinct (s_t, beta_t)."""
+    """Indices of the ``count`` best grid points, their slip angles at least two grid steps apart.
+
+    Spread slip angles put the starts in different basins of the trench
+    model's regimes (low, intermediate, high angle; seed paper Sec. II-B),
+    where the best few points of one basin would all lead to the same local
+    minimum. A point scoring exactly like the mirror image (beta -> -beta) of a
+    chosen one (a symmetric target) counts as that one.
+    """
+    betas = np.unique(np.round(grid[1], 12))
+    spread = 2 * float(np.min(np.diff(betas))) - 1e-9 if betas.size > 1 else 0.0
     out: list[int] = []
     for j in np.argsort(score):
         if len(out) >= count or not np.isfinite(score[j]):
             break
-        if any(abs(grid[0, j] - grid[0, i]) < 1e-9 and abs(grid[1, j] - grid[1, i]) < 1e-9 for i in out):
+        if any(abs(grid[1, j] - grid[1, i]) < spread for i in out):
+            continue
+        if any(abs(grid[1, j] + grid[1, i]) < spread and abs(score[j] - score[i]) <= 1e-9 * abs(score[i])
+               for i in out):
             continue
         out.append(int(j))
+    if len(out) < count:  # fewer basins than starts: fill with the next best distinct points
+        for j in np.argsort(score):
+            if len(out) >= count or not np.isfinite(score[j]):
+                break
+            if all(abs(grid[0, j] - grid[0, i]) > 1e-9 or abs(grid[1, j] - grid[1, i]) > 1e-9 for i in out):
+                out.append(int(j))
     return out
 
 
@@ -488,7 +506,12 @@ def _anchor_start(problem: Problem, grid: np.ndarray, ev: dict, sub: "ScheduleSo
             cand.append(r)
         ok = [r for r in cand if r["ok"]]
         if ok:
-            best.append((k, _schedule(min(ok, key=lambda r: r["f"])["x"], 1)[:, 0]))
+            # Judge the candidates on the exact models: the smooth objective blurs the
+            # regime switches, so the smooth best need not be the exact best.
+            U_k = np.array([_schedule(r["x"], 1)[:, 0] for r in ok]).T
+            ev_k = grid_evaluation(sp, U_k, exact=True)
+            sc_k = (station_objective(sp, ev_k) + 1e3 * station_penalty(sp, ev_k)[None, :])[0]
+            best.append((k, U_k[:, int(np.argmin(sc_k))]))
     if progress:
         print(f"  anchors {anchors}: {len(runs)} one-station runs", file=sys.stderr, flush=True)
     if not best:

@@ -4,8 +4,8 @@
 # Flat, not pointed: at 15 mm sinkage the soil-flow model makes a pointed bottom only with a locked
 # wheel (s near -1) at |beta| below about 5 deg, and then 14-15 mm deep, so a 12 mm pointed trench is
 # out of its reach; 12 mm flat bottoms come from moderate slip (s 0.1-0.3) at |beta| near 10 deg.
-# The slip angle is bounded to [0, 45] deg: with the full [-90, 90] the NLP settles in a poorer local
-# minimum at beta ~85 deg (a 15 mm flat trench, 1.26 mm RMS error instead of ~1.0 mm).
+# The multi-start matters here: the best coarse-grid points lie at beta ~ +-85 deg (a 15 mm flat
+# trench, 1.26 mm RMS error); starts spread over the slip-angle regimes find beta ~ 8 deg (~1.0 mm).
 name: testbed
 soil: icra2019
 rover: k10-mini            # only its wheel matters here: the carriage carries and drives it
@@ -19,5 +19,4 @@ target:
   grid: {half_width: 0.12, points: 81}   # wide enough for the whole pile at large slip angles
 constraints:
   enforce_traction: false
-  slip_angle_t_deg: [0, 45]
 sinkage: {mode: fixed, value: 0.015}

@@ -3,6 +3,7 @@
 import dataclasses
 import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -201,3 +202,18 @@ def test_exact_shortfalls_are_backed_off_and_re_solved(monkeypatch):
     assert r.status == "success", r.message
     assert "back-off round" in r.message
     assert np.all(r.column("net_traction") >= 6.45 - 1e-3)
+
+
+def test_multistart_reaches_the_low_angle_basin_of_the_testbed():
+    """The coarse grid's best points (beta ~ +-90 deg, a too-deep 15 mm trench) are a poorer local
+    minimum; starts spread over the slip-angle regimes reach |beta| ~ 8 deg, a 12 mm flat trench."""
+    from planner.spec import load_problem
+
+    problem = load_problem(str(Path(__file__).resolve().parents[1] / "problems" / "testbed.yaml"))
+    assert problem.constraints.slip_angle_t.lo < -1.5 and problem.constraints.slip_angle_t.hi > 1.5
+    result = solve(problem)
+    assert result.success
+    st = result.stations[0]
+    assert abs(st.beta_t_deg) < 15.0
+    assert abs(st.depth - 0.012) < 0.001
+    assert st.profile_error < 0.0011
