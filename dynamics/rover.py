@@ -217,6 +217,37 @@ def rocker_load_transfer(rover: Rover, moment):
     return moment / rover.wheelbase
 
 
+def free_pivot_loads(rover: Rover, states: dict[str, dict], slip_angles: dict[str, object]) -> dict:
+    """Wheel loads with every rocker in moment equilibrium about its free pivot [N].
+
+    Per rocker, ``N_front = N0_front + M / L`` and ``N_rear = N0_rear - M / L``
+    (:func:`rocker_load_transfer`), N0 the :func:`static_loads` and M the
+    :func:`rocker_moment` of the soil's horizontal forces and couples (its
+    vertical term taken against the loads the wheels actually carry, ``Fz``, so
+    it vanishes). The loads of each rocker still sum to its share ``W / 2`` of
+    the weight (the pivot carries it), and ``rocker_moment(..., loads=static)``
+    of wheels carrying these loads is zero: the free pivot settles. Seed paper
+    Sec. IV: a rocker's wheel "is allowed to sink too deep by the free movement
+    about the pivot".
+
+    Implicit: M depends on the wheel states, which depend on the sinkages,
+    which depend on these loads; the caller closes the loop (an equality per
+    wheel in the NLP, a fixed-point iteration in the verifier). Positions
+    missing from ``states`` are left out of the result.
+    """
+    n0 = static_loads(rover)
+    loads = {}
+    for rocker in ("left", "right"):
+        own = {p: st for p, st in states.items() if side(p) == rocker}
+        if not own:
+            continue
+        m = rocker_moment(rover, own, slip_angles, rocker, loads={p: st["Fz"] for p, st in own.items()})
+        shift = rocker_load_transfer(rover, m)
+        for p in own:
+            loads[p] = n0[p] + (shift if is_front(p) else -shift)
+    return loads
+
+
 def wheel_power(state: dict, slip_ratio, wheel, speed, ops: Ops = EXACT):
     """Mechanical power the motor delivers, relu(torque * omega) [W] (no regeneration).
 
@@ -228,7 +259,7 @@ def wheel_power(state: dict, slip_ratio, wheel, speed, ops: Ops = EXACT):
 
 
 def rover_forces(soil: Soil, rover: Rover, trenching: str, states: dict[str, dict], slip_angle_t, *,
-                 ops: Ops = EXACT) -> dict:
+                 ops: Ops = EXACT, loads: dict | None = None) -> dict:
     """All rover-level quantities for one station (casadi expressions) [N, N m].
 
     Parameters
@@ -238,6 +269,10 @@ def rover_forces(soil: Soil, rover: Rover, trenching: str, states: dict[str, dic
         (s_t, beta_t), the others driving straight).
     slip_angle_t : float or expr
         Slip angle of the trenching wheel [rad].
+    loads : dict, optional
+        position -> the load each wheel carries [N] (default the static loads;
+        :func:`free_pivot_loads` for free pivots), against which the rocker
+        moments' vertical terms are taken.
 
     Returns
     -------
@@ -249,7 +284,7 @@ def rover_forces(soil: Soil, rover: Rover, trenching: str, states: dict[str, dic
     """
     driving = driving_positions(trenching)
     betas = {trenching: slip_angle_t}
-    m = rocker_moment(rover, states, betas, side(trenching))
+    m = rocker_moment(rover, states, betas, side(trenching), loads)
     other = "left" if side(trenching) == "right" else "right"
     return {
         "net_traction": net_traction(states, betas),
@@ -259,7 +294,7 @@ def rover_forces(soil: Soil, rover: Rover, trenching: str, states: dict[str, dic
         "lateral_capacity": sum(lateral_capacity(soil, rover.wheel, states[p]) for p in driving),
         "lateral_margin": lateral_margin(soil, rover.wheel, states, betas, driving, ops=ops),
         "rocker_moment": m,
-        "rocker_moment_other": rocker_moment(rover, states, betas, other),
+        "rocker_moment_other": rocker_moment(rover, states, betas, other, loads),
         "load_transfer_front": rocker_load_transfer(rover, m),
     }
 
@@ -268,5 +303,5 @@ __all__ = [
     "WHEEL_POSITIONS", "BULLDOZING_DEPTH_FRACTION", "is_front", "side", "rocker_partner",
     "driving_positions", "wheel_x", "wheel_y", "static_loads", "force_along_travel", "lateral_force",
     "trenching_resistance", "net_traction", "lateral_balance", "lateral_capacity", "lateral_margin",
-    "rocker_moment", "rocker_load_transfer", "wheel_power", "rover_forces",
+    "rocker_moment", "rocker_load_transfer", "free_pivot_loads", "wheel_power", "rover_forces",
 ]

@@ -20,6 +20,8 @@ from dynamics.params import Rover, Soil
 WheelPosition = Literal["front-left", "front-right", "rear-left", "rear-right"]
 WHEEL_POSITIONS: tuple[str, ...] = ("front-left", "front-right", "rear-left", "rear-right")
 
+LOAD_MODELS: tuple[str, ...] = ("static", "free-pivot")
+
 INF = math.inf
 
 
@@ -164,6 +166,12 @@ class Problem:
         [m], required for ``sinkage_mode == "fixed"``.
     slip_sinkage : bool
         Apply the dissertation's slip-sinkage relation (eq. 3.29).
+    load_model : "static" or "free-pivot"
+        "static": the wheels carry the lever-rule loads of
+        :func:`dynamics.rover.static_loads`; "free-pivot": each rocker is in
+        moment equilibrium about its unactuated pivot, so the rocker moment
+        moves +-M / wheelbase between its wheels
+        (:func:`dynamics.rover.free_pivot_loads`; needs ``sinkage_mode == "load"``).
     solver : SolverOptions
     description : str
         The spec's comment on what it shows.
@@ -181,12 +189,17 @@ class Problem:
     sinkage_mode: Literal["load", "fixed"] = "load"
     fixed_sinkage: float | None = None
     slip_sinkage: bool = False
+    load_model: Literal["static", "free-pivot"] = "static"
     solver: SolverOptions = field(default_factory=SolverOptions)
     description: str = ""
 
     def __post_init__(self) -> None:
         if self.trenching_wheel not in WHEEL_POSITIONS:
             raise ValueError(f"trenching_wheel = {self.trenching_wheel!r}: allowed {', '.join(WHEEL_POSITIONS)}")
+        if self.load_model not in LOAD_MODELS:
+            raise ValueError(f"load_model = {self.load_model!r}: allowed {', '.join(LOAD_MODELS)}")
+        if self.load_model == "free-pivot" and self.sinkage_mode != "load":
+            raise ValueError("load_model 'free-pivot' needs sinkage_mode 'load' (a held wheel carries what it carries)")
         if self.sinkage_mode == "fixed" and self.fixed_sinkage is None:
             raise ValueError("fixed_sinkage is required when sinkage_mode is 'fixed'")
         if len(self.target.z) != len(self.stations):

@@ -67,17 +67,15 @@ import casadi as ca
 import numpy as np
 
 from dynamics.params import DEG
-from dynamics.rover import static_loads
+from dynamics.rover import rocker_partner, static_loads
 from dynamics.trench import classify_shape
 from planner.problem import Problem, Target
 from planner.result import Profiles, Result, SolverStats, Station, Verification, WarmStart
-from planner.stage import STAGE_OUTPUTS, StageKey, eval_stage, grid_weights, nlp_stage, unpack
+from planner.stage import STAGE_OUTPUTS, StageKey, eval_stage, grid_weights, n_variables, nlp_stage, unpack
 from planner.verify import VerificationReport, nlp_target, stage_key, station_weights, verify
 
 #: Sinkage variables are scaled by this [m].
 Z_SCALE = 0.01
-#: Number of variables per station: s_t, beta_t, s_d, z_t, z_df, z_dr.
-NV = 6
 #: Exact-model back-off rounds after the first solve.
 BACKOFF_ROUNDS = 3
 #: Largest number of anchor stations solved alone to start the full NLP.
@@ -122,6 +120,8 @@ def _g_rows(key: StructureKey) -> list[str]:
     rows = ["traction", "lateral", "torque_t", "torque_df", "torque_dr", "res_df", "res_dr"]
     if key.sinkage_mode == "load":
         rows.append("res_t")
+    if key.stage.free_pivot:
+        rows += ["torque_p", "res_p"]
     return rows
 
 
@@ -133,7 +133,8 @@ class _NLP:
         n, ny = key.n, key.stage.ny
         self.rows = _g_rows(key)
         R = len(self.rows)
-        X = ca.MX.sym("X", NV, n)
+        nv = self.nv = n_variables(key.stage)
+        X = ca.MX.sym("X", nv, n)
         x = ca.vec(X)
         npar = ny * n + ny + max(n - 1, 1) + n + 1 + 3
         p = ca.MX.sym("p", npar)
@@ -153,10 +154,10 @@ class _NLP:
         # Derivatives assembled from mapped per-station derivatives: the stations are
         # coupled only through the (quadratic) smoothness and the (linear) rate rows.
         grad_f = ca.vec(grad_k) + ca.gradient(smooth, x)
-        jac = ca.vertcat(ca.MX(_block_diag(R, NV, n), ca.vec(jac_k)), ca.jacobian(rate, x))
+        jac = ca.vertcat(ca.MX(_block_diag(R, nv, n), ca.vec(jac_k)), ca.jacobian(rate, x))
         lam_f, lam_g = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", g.numel())
         hess_k = d["hess"].map(n)(X, target, wq, speed, lam_f * coef, ca.reshape(lam_g[:R * n], R, n))
-        hess = ca.MX(_block_diag(NV, NV, n), ca.vec(hess_k)) + lam_f * ca.hessian(smooth, x)[0]
+        hess = ca.MX(_block_diag(nv, nv, n), ca.vec(hess_k)) + lam_f * ca.hessian(smooth, x)[0]
         fns = {
             "grad_f": ca.Function("grad_f", [x, p], [f_d, grad_f], ["x", "p"], ["f", "grad_f_x"]),
             "jac_g": ca.Function("jac_g", [x, p], [g_d, jac], ["x", "p"], ["g", "jac_g_x"]),
@@ -191,8 +192,8 @@ class _NLP:
     def bounds(self, problem: Problem, backoff: dict[str, np.ndarray]):
         c, n, r = problem.constraints, problem.n_stations, problem.rover.wheel.radius
         zmax = min(c.max_sinkage, 1.8 * r)
-        lbx = np.zeros((NV, n))
-        ubx = np.zeros((NV, n))
+        lbx = np.zeros((self.nv, n))
+        ubx = np.zeros((self.nv, n))
         lbx[0], ubx[0] = c.slip_ratio_t.lo, c.slip_ratio_t.hi
         lbx[1], ubx[1] = c.slip_angle_t.lo, c.slip_angle_t.hi
         lbx[2], ubx[2] = c.slip_ratio_d.lo, c.slip_ratio_d.hi
@@ -206,9 +207,9 @@ class _NLP:
         lo["traction"] = (c.traction_margin + backoff.get("traction", 0.0)) if on else -np.inf
         lo["lateral"] = backoff.get("lateral", 0.0) if on else -np.inf
         hi["traction"] = hi["lateral"] = np.inf
-        for t in ("torque_t", "torque_df", "torque_dr"):
+        for t in ("torque_t", "torque_df", "torque_dr", "torque_p"):
             lo[t], hi[t] = -tmax, tmax
-        for e in ("res_df", "res_dr", "res_t"):
+        for e in ("res_df", "res_dr", "res_t", "res_p"):
             lo[e] = hi[e] = 0.0
         lbg = np.vstack([np.broadcast_to(lo[k], n) for k in self.rows]).ravel(order="F")
         ubg = np.vstack([np.broadcast_to(hi[k], n) for k in self.rows]).ravel(order="F")
@@ -234,9 +235,9 @@ def _terms(o: dict, V, dt, dxw, speed, n: int):
 
 @functools.lru_cache(maxsize=16)
 def objective_terms_function(stage: StageKey, n: int) -> ca.Function:
-    """(V [6 x n physical], target, w, dt, dxw, speed) -> (profile, smoothness, energy), any ops of ``stage``."""
+    """(V [n_variables x n physical], target, w, dt, dxw, speed) -> (profile, smoothness, energy), any ops of ``stage``."""
     ny = stage.ny
-    V = ca.SX.sym("V", NV, n)
+    V = ca.SX.sym("V", n_variables(stage), n)
     target, wq = ca.SX.sym("target", ny, n), ca.SX.sym("w", ny)
     dt, dxw, speed = ca.SX.sym("dt", max(n - 1, 1)), ca.SX.sym("dxw", n), ca.SX.sym("speed")
     out, _z = nlp_stage(stage).map(n)(V, target, wq, speed)
@@ -255,8 +256,9 @@ def schedule_objective(problem: Problem, s_t, beta_t, s_d, *, exact: bool = Fals
     ev = evaluate(problem, s_t, beta_t, s_d, exact=exact)
     n = problem.n_stations
     z_t = np.full(n, problem.fixed_sinkage) if problem.sinkage_mode == "fixed" else ev["h0_t"]
-    V = np.vstack([s_t, beta_t, s_d, z_t, ev["h0_df"], ev["h0_dr"]])
-    f = objective_terms_function(stage_key(problem, exact=exact, weighted_only=True), n)
+    key = stage_key(problem, exact=exact, weighted_only=True)
+    V = np.vstack([s_t, beta_t, s_d, z_t, ev["h0_df"], ev["h0_dr"]] + ([ev["h0_p"]] if key.free_pivot else []))
+    f = objective_terms_function(key, n)
     dt = np.diff(problem.t) if n > 1 else np.ones(1)
     tz, wq = nlp_target(problem)
     terms = [float(v) for v in f(V, tz, wq, dt, station_weights(problem), problem.speed)]
@@ -292,16 +294,17 @@ def _block_diag(rows: int, cols: int, n: int) -> ca.Sparsity:
 
 @functools.lru_cache(maxsize=16)
 def _stage_derivatives(stage: StageKey, rows: tuple[str, ...]) -> dict[str, ca.Function]:
-    """Per-station SX Functions of the scaled variables x (6): rows, Jacobian, objective gradient, Hessian.
+    """Per-station SX Functions of the scaled variables x (6, or 7 with free pivots): rows, Jacobian, objective gradient, Hessian.
 
     ``coef`` = (profile coefficient, energy coefficient) of the station's objective
     share: f_k = coef_0 profile_cost + coef_1 power.
     """
     ny = stage.ny
-    x = ca.SX.sym("x", NV)
+    nv = n_variables(stage)
+    x = ca.SX.sym("x", nv)
     target, wq, speed = ca.SX.sym("target", ny), ca.SX.sym("w", ny), ca.SX.sym("speed")
     coef, lam = ca.SX.sym("coef", 2), ca.SX.sym("lam", len(rows))
-    V = x * ca.DM([1, 1, 1, Z_SCALE, Z_SCALE, Z_SCALE])
+    V = x * ca.DM([1, 1, 1] + [Z_SCALE] * (nv - 3))
     out, _z = nlp_stage(stage)(V, target, wq, speed)
     o = {k: out[i] for k, i in _OUT.items()}
     loads = static_loads(stage.rover)
@@ -310,6 +313,8 @@ def _stage_derivatives(stage: StageKey, rows: tuple[str, ...]) -> dict[str, ca.F
         "torque_t": o["torque_t"], "torque_df": o["torque_df"], "torque_dr": o["torque_dr"],
         "res_df": o["res_df"] / loads["front-left"], "res_dr": o["res_dr"] / loads["rear-left"],
         "res_t": o["res_t"] / loads[stage.trenching],
+        # free pivots: the partner's own load equality and torque (static loads as the scale)
+        "torque_p": o["torque_p"], "res_p": o["res_p"] / loads[rocker_partner(stage.trenching)],
     }
     g = ca.vertcat(*[named[r] for r in rows])
     fk = coef[0] * o["profile_cost"] + coef[1] * o["power"]
@@ -386,11 +391,12 @@ def station_penalty(problem: Problem, ev: dict) -> np.ndarray:
     if c.enforce_traction:
         v += np.maximum(c.traction_margin - ev["net_traction"], 0.0)
         v += np.maximum(-ev["lateral_margin"], 0.0)
-    tq = np.maximum.reduce([np.abs(ev["torque_t"]), np.abs(ev["torque_df"]), np.abs(ev["torque_dr"])])
+    tq = np.maximum.reduce([np.abs(ev["torque_t"]), np.abs(ev["torque_df"]), np.abs(ev["torque_dr"]),
+                            np.abs(ev["torque_p"])])
     if math.isfinite(c.max_torque):
         v += 10.0 * np.maximum(tq - c.max_torque, 0.0)
     if math.isfinite(c.max_sinkage):
-        zmax = np.maximum.reduce([ev["z_t"], ev["z_df"], ev["z_dr"]])
+        zmax = np.maximum.reduce([ev["z_t"], ev["z_df"], ev["z_dr"], ev["z_p"]])
         v += 1e3 * np.maximum(zmax - c.max_sinkage, 0.0)
     return np.where(np.isfinite(v), v, np.inf)
 
@@ -539,7 +545,8 @@ def _initial_x(problem: Problem, u: np.ndarray) -> np.ndarray:
 
     ev = evaluate(problem, u[0], u[1], u[2], exact=False)
     r = problem.rover.wheel.radius
-    z = [np.nan_to_num(ev[k], nan=0.3 * r) for k in ("h0_t", "h0_df", "h0_dr")]
+    names = ("h0_t", "h0_df", "h0_dr") + (("h0_p",) if problem.load_model == "free-pivot" else ())
+    z = [np.nan_to_num(ev[k], nan=0.3 * r) for k in names]
     if problem.sinkage_mode == "fixed":
         z[0] = np.full(problem.n_stations, problem.fixed_sinkage)
     X = np.vstack([u, np.vstack(z) / Z_SCALE])
@@ -668,7 +675,7 @@ class ScheduleSolver:
 
 
 def _schedule(x: np.ndarray, n: int) -> np.ndarray:
-    return np.asarray(x).reshape(n, NV).T[:3]
+    return np.asarray(x).reshape(n, -1).T[:3]
 
 
 def _infeasible(status: str) -> bool:
@@ -714,11 +721,12 @@ def station_limits(problem: Problem, grid: np.ndarray, ev: dict) -> list[str]:
             parts.append(f"lateral: the trenching wheel's side force exceeds the driving wheels' grip by at "
                          f"least {-lat:.3g} N")
     if math.isfinite(c.max_torque):
-        tq = np.nanmin(np.maximum.reduce([np.abs(ev["torque_t"]), np.abs(ev["torque_df"]), np.abs(ev["torque_dr"])]))
+        tq = np.nanmin(np.maximum.reduce([np.abs(ev["torque_t"]), np.abs(ev["torque_df"]), np.abs(ev["torque_dr"]),
+                                          np.abs(ev["torque_p"])]))
         if tq > c.max_torque:
             parts.append(f"torque: smallest achievable wheel torque {tq:.3g} N m > max_torque {c.max_torque:.3g} N m")
     if math.isfinite(c.max_sinkage):
-        z = np.nanmin(np.maximum.reduce([ev["z_t"], ev["z_df"], ev["z_dr"]]))
+        z = np.nanmin(np.maximum.reduce([ev["z_t"], ev["z_df"], ev["z_dr"], ev["z_p"]]))
         if z > c.max_sinkage:
             parts.append(f"sinkage: smallest achievable sinkage {z * 1e3:.3g} mm > max_sinkage "
                          f"{c.max_sinkage * 1e3:.3g} mm")
@@ -776,7 +784,7 @@ def _result(problem: Problem, status: str, message: str, u, report: Verification
                 profile_error=float(math.sqrt(max(float(np.dot(wq, dz * dz)), 0.0))),
                 rocker_moment=float(ev["rocker_moment"][k]),
                 load_shift=float(ev["load_shift_t"][k]), sinkage_free_pivot=float(ev["z_free_t"][k]),
-                sinkage_driving=float(max(ev["z_df"][k], ev["z_dr"][k])),
+                sinkage_driving=float(max(ev["z_df"][k], ev["z_dr"][k], ev["z_p"][k])),
                 net_traction=float(ev["net_traction"][k]), lateral_margin=float(ev["lateral_margin"][k])))
         achieved = ev["z"].tolist()
         ver = Verification(report.tolerance, report.worst_violation, report.worst_group, report.groups)

@@ -14,8 +14,15 @@ Two flavours:
   through the wheel model's ``sinkage_from_load`` (in "fixed" sinkage mode the
   trenching wheel's sinkage is an input), for verification and grid searches.
 
-Driving wheels carry the static loads of :func:`dynamics.rover.static_loads`;
-the front and rear driving wheels have their own sinkage (``z_df``, ``z_dr``).
+Load models (``StageKey.load_model``): "static" -- every wheel carries its
+static load (:func:`dynamics.rover.static_loads`), the front and rear driving
+wheels have their own sinkage (``z_df``, ``z_dr``), the trenching wheel's rocker
+partner shares one of them; "free-pivot" -- each rocker balances its moment
+about its free pivot (:func:`dynamics.rover.free_pivot_loads`), so the partner
+carries its own load and has its own sinkage ``z_p``, and ``z_df`` / ``z_dr``
+are the other rocker's wheels. The loads then depend on the wheel states: the
+NLP stage's load residuals ``Fz(z) - load(z)`` close the loop as equalities,
+the evaluation stage by a fixed-point iteration (:func:`free_pivot_sinkages`).
 """
 
 from __future__ import annotations
@@ -49,7 +56,13 @@ STAGE_OUTPUTS = (
     "depth",             # trench depth, positive down [m]
     "bottom_width", "step_width",  # trench features [m] (shape classification)
     "trenching_resistance", "driving_pull",  # [N]
+    "res_p", "z_p", "h0_p", "torque_p",   # the trenching wheel's rocker partner (= its driving role if static)
+    "load_t", "load_p", "load_df", "load_dr",  # loads the wheels carry: static or free-pivot [N]
+    "rocker_moment_other",  # nose-down, the other rocker [N m]
 )
+
+#: Fixed-point iterations of the free-pivot loads in the evaluation stage (see free_pivot_sinkages).
+FIXED_POINT_ITERATIONS = 6
 
 
 @dataclass(frozen=True)
@@ -63,6 +76,11 @@ class StageKey:
     model: str
     sharpness: float | None       # None = exact
     slip_sinkage: bool
+    load_model: str = "static"    # or "free-pivot" (planner.problem.Problem.load_model)
+
+    @property
+    def free_pivot(self) -> bool:
+        return self.load_model == "free-pivot"
 
     @property
     def ops(self) -> Ops:
@@ -119,64 +137,117 @@ def profile_cost_matrix_function(ny: int, n_profiles: int, n_targets: int) -> ca
     return ca.Function("profile_cost_matrix", [Z, T, w], [ca.fmax(c, 0)], ["z", "target", "w"], ["cost"])
 
 
-def _station(key: StageKey, s_t, beta_t, s_d, z_t, z_df, z_dr, loads_given: bool):
-    """Wheel states, trench section and rover forces of one station (symbolic)."""
-    ops, soil, rover = key.ops, key.soil, key.rover
-    w = rover.wheel
-    loads = rv.static_loads(rover)
-    front_load = loads["front-left"]
-    rear_load = loads["rear-left"]
-    kw = dict(ops=ops, model=key.model)
+def n_variables(key: StageKey) -> int:
+    """Variables per station: s_t, beta_t, s_d, z_t, z_df, z_dr (+ z_p with free pivots)."""
+    return 7 if key.free_pivot else 6
+
+
+def roles(key: StageKey) -> dict[str, tuple[str, ...]]:
+    """Wheel roles -> the positions sharing that role's sinkage variable.
+
+    "t" the trenching wheel; "df" / "dr" the front / rear driving wheels; with
+    free pivots "p" the trenching wheel's rocker partner, which carries its own
+    load, and "df" / "dr" are the other rocker's wheels.
+    """
+    t = key.trenching
+    out = {"t": (t,)}
+    if key.free_pivot:
+        out["p"] = (rv.rocker_partner(t),)
+        rest = tuple(q for q in rv.WHEEL_POSITIONS if rv.side(q) != rv.side(t))
+    else:
+        rest = rv.driving_positions(t)
+    out["df"] = tuple(q for q in rest if rv.is_front(q))
+    out["dr"] = tuple(q for q in rest if not rv.is_front(q))
+    return out
+
+
+def _role_of(key: StageKey, position: str) -> str:
+    return next(r for r, ps in roles(key).items() if position in ps)
+
+
+def _slips(key: StageKey, role: str, s_t, beta_t, s_d):
+    """(slip ratio, slip angle) a role runs at: the trenching wheel digs, the others drive straight."""
+    return (s_t, beta_t) if role == "t" else (s_d, 0.0)
+
+
+def _load_slip(key: StageKey, s):
     # With slip-sinkage (dissertation eq. 3.29) the sinkage that carries the load is the
     # static one, h0 at s = 0, and the wheel runs at h0 + c4 s (dynamics.wheel.wheel_state_from_load).
-    s_load_t, s_load_d = (0.0 * s_t, 0.0 * s_d) if key.slip_sinkage else (s_t, s_d)
-    if loads_given:
-        z_df = wh.sinkage_from_load(key.soil, w, front_load, s_load_d, 0.0, **kw)
-        z_dr = wh.sinkage_from_load(key.soil, w, rear_load, s_load_d, 0.0, **kw)
-    st_t = wh.wheel_state(soil, w, z_t, s_t, beta_t, slip_sinkage=key.slip_sinkage, **kw)
-    st_df = wh.wheel_state(soil, w, z_df, s_d, 0.0, slip_sinkage=key.slip_sinkage, **kw)
-    st_dr = wh.wheel_state(soil, w, z_dr, s_d, 0.0, slip_sinkage=key.slip_sinkage, **kw)
-    if key.slip_sinkage:
-        fz = (wh.wheel_state(soil, w, z_t, s_load_t, beta_t, **kw)["Fz"],
-              wh.wheel_state(soil, w, z_df, s_load_d, 0.0, **kw)["Fz"],
-              wh.wheel_state(soil, w, z_dr, s_load_d, 0.0, **kw)["Fz"])
+    return 0.0 * s if key.slip_sinkage else s
+
+
+def _wheel_states(key: StageKey, h0: dict, s_t, beta_t, s_d):
+    """Running wheel state and the load-carrying Fz per role."""
+    soil, w, kw = key.soil, key.rover.wheel, dict(ops=key.ops, model=key.model)
+    st, fz = {}, {}
+    for role in roles(key):
+        s, b = _slips(key, role, s_t, beta_t, s_d)
+        st[role] = wh.wheel_state(soil, w, h0[role], s, b, slip_sinkage=key.slip_sinkage, **kw)
+        fz[role] = (wh.wheel_state(soil, w, h0[role], _load_slip(key, s), b, **kw)["Fz"]
+                    if key.slip_sinkage else st[role]["Fz"])
+    return st, fz
+
+
+def _by_position(key: StageKey, per_role: dict) -> dict:
+    return {p: per_role[_role_of(key, p)] for p in rv.WHEEL_POSITIONS}
+
+
+def _role_loads(key: StageKey, states_by_position: dict, beta_t) -> dict:
+    """The load each role carries [N]: static, or free-pivot (an expression of the states)."""
+    if not key.free_pivot:
+        loads = rv.static_loads(key.rover)
     else:
-        fz = (st_t["Fz"], st_df["Fz"], st_dr["Fz"])
-    h0 = (z_t, z_df, z_dr)
-    states = {}
-    for p in rv.WHEEL_POSITIONS:
-        if p == key.trenching:
-            states[p] = st_t
-        else:
-            states[p] = st_df if rv.is_front(p) else st_dr
-    forces = rv.rover_forces(soil, rover, key.trenching, states, beta_t, ops=ops)
-    section = tr.trench_section(soil, w, st_t["sinkage"], s_t, beta_t, ops=ops)
+        loads = rv.free_pivot_loads(key.rover, states_by_position, {key.trenching: beta_t})
+    return {r: loads[ps[0]] for r, ps in roles(key).items()}
+
+
+def _station(key: StageKey, s_t, beta_t, s_d, h0: dict):
+    """Wheel states, loads, trench section and rover forces of one station (symbolic).
+
+    ``h0``: role -> static sinkage [m] (the sinkage that carries the role's load).
+    """
+    ops, soil, rover = key.ops, key.soil, key.rover
+    w = rover.wheel
+    st, fz = _wheel_states(key, h0, s_t, beta_t, s_d)
+    states = _by_position(key, st)
+    loads = _role_loads(key, states, beta_t)
+    forces = rv.rover_forces(soil, rover, key.trenching, states, beta_t, ops=ops,
+                             loads=_by_position(key, loads) if key.free_pivot else None)
+    section = tr.trench_section(soil, w, st["t"]["sinkage"], s_t, beta_t, ops=ops)
     z_grid = tr.profile_on_grid(section["y_vertices"], section["z_vertices"], ca.DM(key.y), ops=ops)
     power = sum(rv.wheel_power(states[p], s_t if p == key.trenching else s_d, w, 1.0, ops)
                 for p in rv.WHEEL_POSITIONS)
-    return st_t, st_df, st_dr, states, forces, section, z_grid, power, loads, fz, h0
+    return {"st": st, "fz": fz, "h0": h0, "loads": loads, "forces": forces, "section": section,
+            "z_grid": z_grid, "power": power}
 
 
-def _outputs(key, target, wq, speed, st_t, st_df, st_dr, forces, section, z_grid, power, loads, fz, h0):
-    cost = profile_cost_function(key.ny)(z_grid, target, wq)
+def _outputs(key, target, wq, speed, parts):
+    cost = profile_cost_function(key.ny)(parts["z_grid"], target, wq)
+    st, fz, h0, loads, forces, section = (parts[k] for k in ("st", "fz", "h0", "loads", "forces", "section"))
+    # without free pivots the partner shares the driving wheels' sinkage variable
+    p = "p" if key.free_pivot else _role_of(key, rv.rocker_partner(key.trenching))
     return {
         "profile_cost": cost,
         "net_traction": forces["net_traction"],
         "lateral_margin": forces["lateral_margin"],
-        "res_t": fz[0] - loads[key.trenching],
-        "res_df": fz[1] - loads["front-left"],
-        "res_dr": fz[2] - loads["rear-left"],
-        "z_t": st_t["sinkage"], "z_df": st_df["sinkage"], "z_dr": st_dr["sinkage"],
-        "h0_t": h0[0], "h0_df": h0[1], "h0_dr": h0[2],
-        "torque_t": st_t["torque"], "torque_df": st_df["torque"], "torque_dr": st_dr["torque"],
+        "res_t": fz["t"] - loads["t"],
+        "res_df": fz["df"] - loads["df"],
+        "res_dr": fz["dr"] - loads["dr"],
+        "z_t": st["t"]["sinkage"], "z_df": st["df"]["sinkage"], "z_dr": st["dr"]["sinkage"],
+        "h0_t": h0["t"], "h0_df": h0["df"], "h0_dr": h0["dr"],
+        "torque_t": st["t"]["torque"], "torque_df": st["df"]["torque"], "torque_dr": st["dr"]["torque"],
         # wheel_power was evaluated at unit speed: power scales linearly with v.
-        "power": power * speed,
+        "power": parts["power"] * speed,
         "rocker_moment": forces["rocker_moment"],
         "depth": section["depth"],
         "bottom_width": section["bottom_width"],
         "step_width": section["step_width"],
         "trenching_resistance": forces["trenching_resistance"],
         "driving_pull": forces["driving_pull"],
+        "res_p": fz[p] - loads[p],
+        "z_p": st[p]["sinkage"], "h0_p": h0[p], "torque_p": st[p]["torque"],
+        "load_t": loads["t"], "load_p": loads[p], "load_df": loads["df"], "load_dr": loads["dr"],
+        "rocker_moment_other": forces["rocker_moment_other"],
     }
 
 
@@ -184,17 +255,55 @@ def _outputs(key, target, wq, speed, st_t, st_df, st_dr, forces, section, z_grid
 def nlp_stage(key: StageKey) -> ca.Function:
     """Smooth stage for the NLP.
 
-    Inputs: ``v`` = [s_t, beta_t, s_d, z_t, z_df, z_dr] (sinkages [m]),
-    ``target`` [ny] (z, m), ``w`` [ny] (see :func:`grid_weights`), ``speed`` [m/s].
+    Inputs: ``v`` = [s_t, beta_t, s_d, z_t, z_df, z_dr] (+ z_p with free pivots;
+    sinkages [m], :func:`n_variables`), ``target`` [ny] (z, m), ``w`` [ny] (see
+    :func:`grid_weights`), ``speed`` [m/s].
     Outputs: :data:`STAGE_OUTPUTS` stacked in one column ``out``; ``z`` [ny] the profile.
     """
-    v = ca.SX.sym("v", 6)
+    v = ca.SX.sym("v", n_variables(key))
     target, wq, speed = ca.SX.sym("target", key.ny), ca.SX.sym("w", key.ny), ca.SX.sym("speed")
-    parts = _station(key, v[0], v[1], v[2], v[3], v[4], v[5], loads_given=False)
-    out = _outputs(key, target, wq, speed, *parts[:3], *parts[4:])
-    z_grid = parts[6]
-    return ca.Function("nlp_stage", [v, target, wq, speed], [ca.vertcat(*[out[k] for k in STAGE_OUTPUTS]), z_grid],
+    h0 = {"t": v[3], "df": v[4], "dr": v[5]}
+    if key.free_pivot:
+        h0["p"] = v[6]
+    parts = _station(key, v[0], v[1], v[2], h0)
+    out = _outputs(key, target, wq, speed, parts)
+    return ca.Function("nlp_stage", [v, target, wq, speed],
+                       [ca.vertcat(*[out[k] for k in STAGE_OUTPUTS]), parts["z_grid"]],
                        ["v", "target", "w", "speed"], ["out", "z"])
+
+
+def _sinkages_from_loads(key: StageKey, loads: dict, s_t, beta_t, s_d, skip=()) -> dict:
+    """role -> the wheel model's static sinkage carrying that role's load (roles in ``skip`` left out)."""
+    out = {}
+    for role in roles(key):
+        if role in skip:
+            continue
+        s, b = _slips(key, role, s_t, beta_t, s_d)
+        out[role] = wh.sinkage_from_load(key.soil, key.rover.wheel, loads[role], _load_slip(key, s), b,
+                                         ops=key.ops, model=key.model)
+    return out
+
+
+def free_pivot_sinkages(key: StageKey, s_t, beta_t, s_d, iterations: int = FIXED_POINT_ITERATIONS) -> dict:
+    """Static sinkages per role of the free-pivot equilibrium by fixed-point iteration on the loads.
+
+    Loads -> sinkages (the wheel model's ``sinkage_from_load``) -> wheel states ->
+    rocker moments -> loads (:func:`dynamics.rover.free_pivot_loads`), starting at
+    the static loads, ``iterations`` times (unrolled). The map contracts by about
+    |dM/dN| / L (a few per cent for the K10 mini); the remaining residual
+    |Fz - load| is reported by the evaluation stage. A load below 1 % of its
+    static value (a wheel lifting off: the rocker tips) is floored there, so the
+    residual then shows that no equilibrium exists.
+    """
+    n0 = rv.static_loads(key.rover)
+    loads = {r: n0[ps[0]] for r, ps in roles(key).items()}
+    for _ in range(iterations):
+        h0 = _sinkages_from_loads(key, loads, s_t, beta_t, s_d)
+        st, _fz = _wheel_states(key, h0, s_t, beta_t, s_d)
+        new = _role_loads(key, _by_position(key, st), beta_t)
+        floor = {r: 0.01 * n0[ps[0]] for r, ps in roles(key).items()}
+        loads = {r: key.ops.max(new[r], floor[r], 1e-3) for r in new}
+    return _sinkages_from_loads(key, loads, s_t, beta_t, s_d)
 
 
 @functools.lru_cache(maxsize=32)
@@ -204,27 +313,36 @@ def eval_stage(key: StageKey, fixed: bool) -> ca.Function:
     Inputs: ``u`` = [s_t, beta_t, s_d, z_fixed] (z_fixed [m] is used only when
     ``fixed``: the trenching wheel held at that sinkage), ``target``, ``w``, ``speed``.
     Outputs: ``out`` (:data:`STAGE_OUTPUTS`), ``z`` [ny], the achieved profile, and
-    ``extra`` (:data:`EVAL_EXTRA`): the rocker moment's load transfer onto the
-    trenching wheel if the pivot were free (front wheel: +M/L, rear: -M/L,
-    :func:`dynamics.rover.rocker_load_transfer`) and the sinkage that load gives
-    -- the paper's front-versus-rear entrapment argument in numbers.
+    ``extra`` (:data:`EVAL_EXTRA`). Static loads: the rocker moment's load
+    transfer onto the trenching wheel if the pivot were free (front wheel: +M/L,
+    rear: -M/L, :func:`dynamics.rover.rocker_load_transfer`) and the sinkage that
+    load gives -- the paper's front-versus-rear entrapment argument in numbers.
+    Free pivots (:func:`free_pivot_sinkages`): the loads are the equilibrium's,
+    so ``extra`` is the trenching wheel's actual load shift and sinkage.
     """
     u = ca.SX.sym("u", 4)
     target, wq, speed = ca.SX.sym("target", key.ny), ca.SX.sym("w", key.ny), ca.SX.sym("speed")
+    if key.free_pivot:
+        h0 = free_pivot_sinkages(key, u[0], u[1], u[2])
+    else:
+        loads = _role_loads(key, None, u[1])
+        h0 = _sinkages_from_loads(key, loads, u[0], u[1], u[2], skip=("t",) if fixed else ())
+        if fixed:
+            h0["t"] = u[3]
+    parts = _station(key, u[0], u[1], u[2], h0)
+    out = _outputs(key, target, wq, speed, parts)
     load_t = rv.static_loads(key.rover)[key.trenching]
-    s_load = 0.0 * u[0] if key.slip_sinkage else u[0]
-    z_t = u[3] if fixed else wh.sinkage_from_load(key.soil, key.rover.wheel, load_t, s_load, u[1],
-                                                   ops=key.ops, model=key.model)
-    parts = _station(key, u[0], u[1], u[2], z_t, None, None, loads_given=True)
-    out = _outputs(key, target, wq, speed, *parts[:3], *parts[4:])
-    z_grid = parts[6]
-    forces = parts[4]
-    shift = (1.0 if rv.is_front(key.trenching) else -1.0) * forces["load_transfer_front"]
-    # a wheel cannot carry less than nothing: floor the shifted load at 1 % of the static load
-    shifted = key.ops.max(load_t + shift, 0.01 * load_t, 1e-3)
-    z_free = wh.sinkage_from_load(key.soil, key.rover.wheel, shifted, s_load, u[1], ops=key.ops, model=key.model)
+    if key.free_pivot:
+        shift, z_free = out["load_t"] - load_t, out["z_t"]
+    else:
+        forces = parts["forces"]
+        shift = (1.0 if rv.is_front(key.trenching) else -1.0) * forces["load_transfer_front"]
+        # a wheel cannot carry less than nothing: floor the shifted load at 1 % of the static load
+        shifted = key.ops.max(load_t + shift, 0.01 * load_t, 1e-3)
+        z_free = wh.sinkage_from_load(key.soil, key.rover.wheel, shifted, _load_slip(key, u[0]), u[1],
+                                      ops=key.ops, model=key.model)
     return ca.Function("eval_stage", [u, target, wq, speed],
-                       [ca.vertcat(*[out[k] for k in STAGE_OUTPUTS]), z_grid, ca.vertcat(shift, z_free)],
+                       [ca.vertcat(*[out[k] for k in STAGE_OUTPUTS]), parts["z_grid"], ca.vertcat(shift, z_free)],
                        ["u", "target", "w", "speed"], ["out", "z", "extra"])
 
 
@@ -236,5 +354,6 @@ def unpack(out: np.ndarray, names: tuple[str, ...] = STAGE_OUTPUTS) -> dict[str,
     return {k: out[i] for i, k in enumerate(names)}
 
 
-__all__ = ["PROFILE_SCALE", "STAGE_OUTPUTS", "EVAL_EXTRA", "StageKey", "grid_weights", "profile_cost_function", "profile_cost_matrix_function",
+__all__ = ["PROFILE_SCALE", "STAGE_OUTPUTS", "EVAL_EXTRA", "FIXED_POINT_ITERATIONS", "StageKey", "n_variables",
+           "roles", "free_pivot_sinkages", "grid_weights", "profile_cost_function", "profile_cost_matrix_function",
            "nlp_stage", "eval_stage", "unpack"]

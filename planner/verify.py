@@ -12,7 +12,10 @@ the torques and sinkages, and the worst violation of each constraint group.
 Violation units per group (0 = satisfied): traction, lateral, load-balance
 [N]; sinkage [m]; torque [N m]; bounds [fraction of the bound's span]; rates
 [fraction of the rate limit]. "load-balance" is the residual |Fz - load| of
-the exact sinkage roots (a failed root shows up here).
+the exact sinkage roots (a failed root shows up here); with free pivots
+(``problem.load_model``) the loads are the rockers' moment equilibrium, found
+by a fixed-point iteration on the exact models, and the residual includes
+what that iteration leaves.
 """
 
 from __future__ import annotations
@@ -52,6 +55,7 @@ def stage_key(problem: Problem, *, exact: bool, model: str | None = None, weight
         soil=problem.soil, rover=problem.rover, trenching=problem.trenching_wheel,
         y=tuple(float(v) for v in y), model=model or problem.solver.model,
         sharpness=None if exact else float(problem.solver.sharpness), slip_sinkage=problem.slip_sinkage,
+        load_model=problem.load_model,
     )
 
 
@@ -172,11 +176,13 @@ def verify(problem: Problem, s_t, beta_t, s_d, *, model: str | None = None) -> V
     viol["rates"] = np.maximum.reduce([_rate_violation(s_t, dt, c.rate_slip_ratio_t),
                                        _rate_violation(beta_t, dt, c.rate_slip_angle_t),
                                        _rate_violation(s_d, dt, c.rate_slip_ratio_d)])
-    deepest = np.maximum.reduce([ev["z_t"], ev["z_df"], ev["z_dr"]])
+    deepest = np.maximum.reduce([ev["z_t"], ev["z_df"], ev["z_dr"], ev["z_p"]])
     viol["sinkage"] = np.maximum(deepest - c.max_sinkage, 0.0) if math.isfinite(c.max_sinkage) else zeros
-    torque = np.maximum.reduce([np.abs(ev["torque_t"]), np.abs(ev["torque_df"]), np.abs(ev["torque_dr"])])
+    torque = np.maximum.reduce([np.abs(ev["torque_t"]), np.abs(ev["torque_df"]), np.abs(ev["torque_dr"]),
+                                np.abs(ev["torque_p"])])
     viol["torque"] = np.maximum(torque - c.max_torque, 0.0) if math.isfinite(c.max_torque) else zeros
-    res = [np.abs(ev["res_df"]), np.abs(ev["res_dr"])]
+    # free pivots: the residual of the fixed-point loads (planner.stage.free_pivot_sinkages)
+    res = [np.abs(ev["res_df"]), np.abs(ev["res_dr"]), np.abs(ev["res_p"])]
     if problem.sinkage_mode == "load":
         res.append(np.abs(ev["res_t"]))
     viol["load-balance"] = np.maximum.reduce(res)
