@@ -477,6 +477,7 @@ class Spec(_Model):
     constraints: ConstraintsSpec = ConstraintsSpec()
     objective: ObjectiveSpec = ObjectiveSpec()
     sinkage: SinkageSpec = SinkageSpec()
+    loads: Literal["static", "free-pivot"] = "static"
     solver: SolverSpec = SolverSpec()
 
     _source: str = PrivateAttr(default="<spec>")
@@ -499,6 +500,9 @@ class Spec(_Model):
         if self.sinkage.mode == "fixed" and not self.sinkage.value < wheel.diameter:
             raise self._error("sinkage.value", self.sinkage.value,
                               f"allowed (0, {wheel.diameter:g}) m (below the wheel diameter)")
+        if self.loads == "free-pivot" and self.sinkage.mode != "load":
+            raise self._error("loads", self.loads, "allowed static with sinkage mode fixed (a held wheel "
+                              "carries what it carries); free-pivot needs mode load")
         x = self.trench.positions()
         y = self.target.y(wheel)
         try:
@@ -519,6 +523,7 @@ class Spec(_Model):
             sinkage_mode=self.sinkage.mode,
             fixed_sinkage=self.sinkage.value,
             slip_sinkage=self.sinkage.slip_sinkage,
+            load_model=self.loads,
             solver=self.solver.build(),
             description=(self.description or self._comment).strip(),
         )
