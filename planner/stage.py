@@ -22,7 +22,7 @@ about its free pivot (:func:`dynamics.rover.free_pivot_loads`), so the partner
 carries its own load and has its own sinkage ``z_p``, and ``z_df`` / ``z_dr``
 are the other rocker's wheels. The loads then depend on the wheel states: the
 NLP stage's load residuals ``Fz(z) - load(z)`` close the loop as equalities,
-the evaluation stage by a fixed-point iteration (:func:`free_pivot_sinkages`).
+the evaluation stage by Newton steps on each rocker's load transfer (:func:`free_pivot_sinkages`).
 """
 
 from __future__ import annotations
@@ -61,8 +61,8 @@ STAGE_OUTPUTS = (
     "rocker_moment_other",  # nose-down, the other rocker [N m]
 )
 
-#: Fixed-point iterations of the free-pivot loads in the evaluation stage (see free_pivot_sinkages).
-FIXED_POINT_ITERATIONS = 6
+#: Newton steps on each rocker's free-pivot load transfer in the evaluation stage (free_pivot_sinkages).
+NEWTON_STEPS = 5
 
 
 @dataclass(frozen=True)
@@ -284,25 +284,60 @@ def _sinkages_from_loads(key: StageKey, loads: dict, s_t, beta_t, s_d, skip=()) 
     return out
 
 
-def free_pivot_sinkages(key: StageKey, s_t, beta_t, s_d, iterations: int = FIXED_POINT_ITERATIONS) -> dict:
-    """Static sinkages per role of the free-pivot equilibrium by fixed-point iteration on the loads.
+def _rockers(key: StageKey) -> tuple[tuple[str, str], ...]:
+    """(front role, rear role) of each rocker under free pivots."""
+    t_front = rv.is_front(key.trenching)
+    return (("t", "p") if t_front else ("p", "t")), ("df", "dr")
 
-    Loads -> sinkages (the wheel model's ``sinkage_from_load``) -> wheel states ->
-    rocker moments -> loads (:func:`dynamics.rover.free_pivot_loads`), starting at
-    the static loads, ``iterations`` times (unrolled). The map contracts by about
-    |dM/dN| / L (a few per cent for the K10 mini); the remaining residual
-    |Fz - load| is reported by the evaluation stage. A load below 1 % of its
-    static value (a wheel lifting off: the rocker tips) is floored there, so the
-    residual then shows that no equilibrium exists.
+
+@functools.lru_cache(maxsize=32)
+def rocker_balance_function(key: StageKey, front: str, rear: str) -> ca.Function:
+    """(d, s_t, beta_t, s_d) -> (g, dg/dd): the free-pivot balance of one rocker [N, -].
+
+    ``d`` [N] is the load moved from the rocker's rear wheel (role ``rear``) onto
+    its front wheel (role ``front``); the wheels' sinkages follow from the
+    loads N0 +- d (``sinkage_from_load``) and
+    ``g = transfer(M(d)) - d`` with :func:`dynamics.rover.free_pivot_loads` is
+    zero at the equilibrium.
+    """
+    d, s_t, beta_t, s_d = (ca.SX.sym(n) for n in ("d", "s_t", "beta_t", "s_d"))
+    pos = {r: roles(key)[r][0] for r in (front, rear)}
+    n0 = rv.static_loads(key.rover)
+    loads = {front: n0[pos[front]] + d, rear: n0[pos[rear]] - d}
+    h0 = {}
+    for role in (front, rear):
+        s, b = _slips(key, role, s_t, beta_t, s_d)
+        h0[role] = wh.sinkage_from_load(key.soil, key.rover.wheel, loads[role], _load_slip(key, s), b,
+                                        ops=key.ops, model=key.model)
+    soil, w, kw = key.soil, key.rover.wheel, dict(ops=key.ops, model=key.model)
+    states = {}
+    for role in (front, rear):
+        s, b = _slips(key, role, s_t, beta_t, s_d)
+        states[pos[role]] = wh.wheel_state(soil, w, h0[role], s, b, slip_sinkage=key.slip_sinkage, **kw)
+    g = rv.free_pivot_loads(key.rover, states, {key.trenching: beta_t})[pos[front]] - loads[front]
+    return ca.Function("rocker_balance", [d, s_t, beta_t, s_d], [g, ca.jacobian(g, d)])
+
+
+def free_pivot_sinkages(key: StageKey, s_t, beta_t, s_d, iterations: int = NEWTON_STEPS) -> dict:
+    """Static sinkages per role of the free-pivot equilibrium (unrolled Newton on each rocker's transfer).
+
+    The two rockers balance separately: for each, the load d moved onto its
+    front wheel solves ``d = M(d) / L`` (:func:`rocker_balance_function`: loads
+    -> sinkages -> wheel states -> rocker moment), ``iterations`` Newton steps
+    from the static loads (d = 0). d is kept where both wheels carry at least
+    1 % of their static load: beyond, the wheel lifts off and the rocker tips,
+    and the evaluation stage's residual |Fz - load| shows that no equilibrium exists.
     """
     n0 = rv.static_loads(key.rover)
-    loads = {r: n0[ps[0]] for r, ps in roles(key).items()}
-    for _ in range(iterations):
-        h0 = _sinkages_from_loads(key, loads, s_t, beta_t, s_d)
-        st, _fz = _wheel_states(key, h0, s_t, beta_t, s_d)
-        new = _role_loads(key, _by_position(key, st), beta_t)
-        floor = {r: 0.01 * n0[ps[0]] for r, ps in roles(key).items()}
-        loads = {r: key.ops.max(new[r], floor[r], 1e-3) for r in new}
+    loads = {}
+    for front, rear in _rockers(key):
+        f = rocker_balance_function(key, front, rear)
+        nf, nr = n0[roles(key)[front][0]], n0[roles(key)[rear][0]]
+        d = 0.0 * s_t
+        for _ in range(iterations):
+            g, dg = f(d, s_t, beta_t, s_d)
+            d = key.ops.clip(d - g / dg, -0.99 * nf, 0.99 * nr, 1e-3)
+        loads[front], loads[rear] = nf + d, nr - d
     return _sinkages_from_loads(key, loads, s_t, beta_t, s_d)
 
 
@@ -354,6 +389,6 @@ def unpack(out: np.ndarray, names: tuple[str, ...] = STAGE_OUTPUTS) -> dict[str,
     return {k: out[i] for i, k in enumerate(names)}
 
 
-__all__ = ["PROFILE_SCALE", "STAGE_OUTPUTS", "EVAL_EXTRA", "FIXED_POINT_ITERATIONS", "StageKey", "n_variables",
-           "roles", "free_pivot_sinkages", "grid_weights", "profile_cost_function", "profile_cost_matrix_function",
+__all__ = ["PROFILE_SCALE", "STAGE_OUTPUTS", "EVAL_EXTRA", "NEWTON_STEPS", "StageKey", "n_variables",
+           "roles", "free_pivot_sinkages", "rocker_balance_function", "grid_weights", "profile_cost_function", "profile_cost_matrix_function",
            "nlp_stage", "eval_stage", "unpack"]

@@ -14,7 +14,7 @@ Violation units per group (0 = satisfied): traction, lateral, load-balance
 [fraction of the rate limit]. "load-balance" is the residual |Fz - load| of
 the exact sinkage roots (a failed root shows up here); with free pivots
 (``problem.load_model``) the loads are the rockers' moment equilibrium, found
-by a fixed-point iteration on the exact models, and the residual includes
+by Newton steps on each rocker's load transfer on the exact models, and the residual includes
 what that iteration leaves.
 """
 
@@ -181,7 +181,7 @@ def verify(problem: Problem, s_t, beta_t, s_d, *, model: str | None = None) -> V
     torque = np.maximum.reduce([np.abs(ev["torque_t"]), np.abs(ev["torque_df"]), np.abs(ev["torque_dr"]),
                                 np.abs(ev["torque_p"])])
     viol["torque"] = np.maximum(torque - c.max_torque, 0.0) if math.isfinite(c.max_torque) else zeros
-    # free pivots: the residual of the fixed-point loads (planner.stage.free_pivot_sinkages)
+    # free pivots: the residual of the equilibrium loads (planner.stage.free_pivot_sinkages)
     res = [np.abs(ev["res_df"]), np.abs(ev["res_dr"]), np.abs(ev["res_p"])]
     if problem.sinkage_mode == "load":
         res.append(np.abs(ev["res_t"]))
