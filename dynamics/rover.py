@@ -34,11 +34,14 @@ Weight ``W = m g`` acts at ``cg_x`` on the centre line; each rocker carries
 differential. Moment balance of each rocker about its pivot then gives the
 lever rule ``N_front = W/4 (1 + 2 cg_x / L)``, ``N_rear = W/4 (1 - 2 cg_x / L)``
 (independent of ``pivot_x``). These are the loads the wheel models carry
-(equality ``Fz(sinkage) = load`` in the planner). With those loads the vertical
-terms of the rocker moment cancel, so the moment is made by the horizontal soil
-forces acting below the pivot and by the soil's couple on each wheel: the
-quantity whose sign the paper's argument is about. The quasi-static load
-transfer that a free pivot would then allow is :func:`rocker_load_transfer`.
+(equality ``Fz(sinkage) = load`` in the planner's "static" load model). With
+those loads the vertical terms of the rocker moment cancel, so the moment is
+made by the horizontal soil forces acting below the pivot and by the soil's
+couple on each wheel: the quantity whose sign the paper's argument is about.
+The quasi-static load transfer that a free pivot allows is
+:func:`rocker_load_transfer`; :func:`free_pivot_loads` gives the loads of
+rockers in moment equilibrium about their pivots (the planner's "free-pivot"
+load model, which solves them together with the sinkages).
 
 Simplifications (stated, not hidden): each wheel meets undisturbed soil (no
 multi-pass rut effects behind the front wheel); the soil's resultant on a

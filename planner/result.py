@@ -85,8 +85,9 @@ class Station:
     rocker_moment (nose-down, trenching rocker) [N m], sinkage_driving
     (deepest driving wheel) [m], net_traction [N], lateral_margin [N],
     load_shift (load a free rocker pivot would move onto the trenching wheel,
-    +-rocker_moment / wheelbase) [N], sinkage_free_pivot (the trenching wheel's
-    sinkage under that load) [m].
+    +-rocker_moment / wheelbase; with ``load_model == "free-pivot"`` the shift
+    it carries at the equilibrium) [N], sinkage_free_pivot (the trenching
+    wheel's sinkage under that load; free-pivot: = sinkage) [m].
     """
 
     x: float

@@ -8,6 +8,11 @@ z_t, z_df, z_dr [m] of the trenching, front-driving and rear-driving wheels
 (scaled by 1 cm). Sinkage mode "load": equalities Fz(z) = static load for all
 three (exact and smooth); mode "fixed": z_t is held at ``fixed_sinkage`` by
 its bounds (the testbed) and only the driving wheels' equalities remain.
+Free pivots (``problem.load_model == "free-pivot"``): a seventh variable z_p,
+the sinkage of the trenching wheel's rocker partner (z_df / z_dr are then the
+other rocker's wheels), and the four equalities Fz(z) = free-pivot load, the
+loads N0 +- M(z) / L of each rocker's moment balance (implicit in z), plus
+the partner's torque limit.
 
 Objective (documented units, all terms dimensionless after weighting)::
 
@@ -26,7 +31,7 @@ wheel, sinkages <= max_sinkage (variable bounds), slip bounds (variable
 bounds), and between stations |delta| <= rate limit x dt.
 
 Structure and parameters: the NLP is built once per structure (number of
-stations, lateral grid, trenching wheel, sinkage mode, soil, rover, wheel
+stations, lateral grid, trenching wheel, sinkage mode, load model, soil, rover, wheel
 model, sharpness; :class:`StructureKey`) and cached; the targets, grid
 weights, objective weights, station times and spacings and speed are nlpsol
 parameters, the bounds (slip limits, margins, fixed sinkage) are passed at
