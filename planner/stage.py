@@ -176,11 +176,11 @@ def _load_slip(key: StageKey, s):
     return 0.0 * s if key.slip_sinkage else s
 
 
-def _wheel_states(key: StageKey, h0: dict, s_t, beta_t, s_d):
-    """Running wheel state and the load-carrying Fz per role."""
+def _wheel_states(key: StageKey, h0: dict, s_t, beta_t, s_d, only=None):
+    """Running wheel state and the load-carrying Fz per role (of the roles in ``only``, default all)."""
     soil, w, kw = key.soil, key.rover.wheel, dict(ops=key.ops, model=key.model)
     st, fz = {}, {}
-    for role in roles(key):
+    for role in only or roles(key):
         s, b = _slips(key, role, s_t, beta_t, s_d)
         st[role] = wh.wheel_state(soil, w, h0[role], s, b, slip_sinkage=key.slip_sinkage, **kw)
         fz[role] = (wh.wheel_state(soil, w, h0[role], _load_slip(key, s), b, **kw)["Fz"]
@@ -272,12 +272,10 @@ def nlp_stage(key: StageKey) -> ca.Function:
                        ["v", "target", "w", "speed"], ["out", "z"])
 
 
-def _sinkages_from_loads(key: StageKey, loads: dict, s_t, beta_t, s_d, skip=()) -> dict:
-    """role -> the wheel model's static sinkage carrying that role's load (roles in ``skip`` left out)."""
+def _sinkages_from_loads(key: StageKey, loads: dict, s_t, beta_t, s_d, only=None) -> dict:
+    """role -> the wheel model's static sinkage carrying that role's load (roles in ``only``, default all)."""
     out = {}
-    for role in roles(key):
-        if role in skip:
-            continue
+    for role in only or roles(key):
         s, b = _slips(key, role, s_t, beta_t, s_d)
         out[role] = wh.sinkage_from_load(key.soil, key.rover.wheel, loads[role], _load_slip(key, s), b,
                                          ops=key.ops, model=key.model)
@@ -304,16 +302,9 @@ def rocker_balance_function(key: StageKey, front: str, rear: str) -> ca.Function
     pos = {r: roles(key)[r][0] for r in (front, rear)}
     n0 = rv.static_loads(key.rover)
     loads = {front: n0[pos[front]] + d, rear: n0[pos[rear]] - d}
-    h0 = {}
-    for role in (front, rear):
-        s, b = _slips(key, role, s_t, beta_t, s_d)
-        h0[role] = wh.sinkage_from_load(key.soil, key.rover.wheel, loads[role], _load_slip(key, s), b,
-                                        ops=key.ops, model=key.model)
-    soil, w, kw = key.soil, key.rover.wheel, dict(ops=key.ops, model=key.model)
-    states = {}
-    for role in (front, rear):
-        s, b = _slips(key, role, s_t, beta_t, s_d)
-        states[pos[role]] = wh.wheel_state(soil, w, h0[role], s, b, slip_sinkage=key.slip_sinkage, **kw)
+    h0 = _sinkages_from_loads(key, loads, s_t, beta_t, s_d, only=(front, rear))
+    st, _fz = _wheel_states(key, h0, s_t, beta_t, s_d, only=(front, rear))
+    states = {pos[r]: st[r] for r in (front, rear)}
     g = rv.free_pivot_loads(key.rover, states, {key.trenching: beta_t})[pos[front]] - loads[front]
     return ca.Function("rocker_balance", [d, s_t, beta_t, s_d], [g, ca.jacobian(g, d)])
 
@@ -361,7 +352,7 @@ def eval_stage(key: StageKey, fixed: bool) -> ca.Function:
         h0 = free_pivot_sinkages(key, u[0], u[1], u[2])
     else:
         loads = _role_loads(key, None, u[1])
-        h0 = _sinkages_from_loads(key, loads, u[0], u[1], u[2], skip=("t",) if fixed else ())
+        h0 = _sinkages_from_loads(key, loads, u[0], u[1], u[2], only=("df", "dr") if fixed else None)
         if fixed:
             h0["t"] = u[3]
     parts = _station(key, u[0], u[1], u[2], h0)
