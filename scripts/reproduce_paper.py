@@ -172,7 +172,7 @@ def fig8(out: Path, n: int) -> list[str]:
     plt.close(fig)
     frac = {name: float(np.mean(shape == i)) for i, name in enumerate(SHAPES)}
     stepped_b = B[shape == 2]
-    return [f"shares of the (s, beta) grid: " + ", ".join(f"{k} {v:.0%}" for k, v in frac.items()),
+    return ["shares of the (s, beta) grid: " + ", ".join(f"{k} {v:.0%}" for k, v in frac.items()),
             f"stepped trenches for beta in [{stepped_b.min():.1f}, {stepped_b.max():.1f}] deg "
             f"(regime boundaries: 10 deg, corners aligned at {high:.1f} deg, 80 deg)"]
 
@@ -210,8 +210,8 @@ def fig9(out: Path, n: int) -> tuple[list[str], dict]:
     axes[2].set_ylabel("-depth (solid), -sinkage (dashed) [mm]")
     axes[2].legend(fontsize=7)
     axes[2].set_title("deeper is lower, as in the paper", fontsize=9)
-    fig.suptitle(f"Fig. 9a: sinkage and trench depth over (s, beta); white line: flat bottom at h0 "
-                 f"(the surfaces meet)", fontsize=10)
+    fig.suptitle("Fig. 9a: sinkage and trench depth over (s, beta); white line: flat bottom at h0 "
+                 "(the surfaces meet)", fontsize=10)
     fig.tight_layout()
     atomic_savefig(fig, out / "trench_fig9a.png")
     plt.close(fig)

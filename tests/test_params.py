@@ -7,7 +7,7 @@ import pytest
 
 from dynamics import presets
 from dynamics.errors import ParameterError
-from dynamics.params import DEG, Soil, Wheel, check_state
+from dynamics.params import DEG, Wheel, check_state
 
 
 def test_table_i_preset_in_si():
