@@ -63,6 +63,22 @@ def _bounds(result: Result, key: str, scale: float = 1.0) -> tuple[float, float]
     return iv["lo"] * scale, iv["hi"] * scale
 
 
+def _limit_line(ax, result: Result, key: str, label: str, scale: float = 1.0) -> None:
+    """A dotted horizontal line at the constraint ``key`` of the result's problem, if it has one."""
+    value = _constraint(result, key)
+    if value is not None:
+        ax.axhline(value * scale, color="k", lw=0.8, ls=":", label=label)
+
+
+def _finish_along_track(fig, axes) -> None:
+    """x label and legend on the bottom axes of a stack sharing the along-track axis; grid; layout."""
+    axes[-1].set_xlabel("distance along the trench x [m]")
+    axes[-1].legend(loc="best", fontsize=8)
+    for a in axes:
+        a.grid(alpha=0.3)
+    fig.tight_layout()
+
+
 def _constraint(result: Result, key: str) -> float | None:
     v = ((result.problem or {}).get("constraints") or {}).get(key)
     return None if v is None or not math.isfinite(v) else float(v)
@@ -104,15 +120,9 @@ def plot_schedule(result: Result):
     ax.plot(x, result.column("sinkage") * MM, "o-", ms=3, label="sinkage, trenching wheel")
     ax.plot(x, result.column("sinkage_driving") * MM, "s-", ms=3, label="sinkage, deepest driving wheel")
     ax.plot(x, result.column("depth") * MM, "^-", ms=3, label="trench depth (achieved)")
-    zmax = _constraint(result, "max_sinkage")
-    if zmax is not None:
-        ax.axhline(zmax * MM, color="k", lw=0.8, ls=":", label="max sinkage")
+    _limit_line(ax, result, "max_sinkage", "max sinkage", MM)
     ax.set_ylabel("[mm]")
-    ax.set_xlabel("distance along the trench x [m]")
-    ax.legend(loc="best", fontsize=8)
-    for a in axes:
-        a.grid(alpha=0.3)
-    fig.tight_layout()
+    _finish_along_track(fig, axes)
     return fig
 
 
@@ -199,15 +209,9 @@ def plot_traction(result: Result):
 
     ax = axes[2]
     ax.plot(x, result.column("torque"), "o-", ms=3, color="tab:olive", label="largest |torque|")
-    tmax = _constraint(result, "max_torque")
-    if tmax is not None:
-        ax.axhline(tmax, color="k", ls=":", lw=0.8, label="max torque")
+    _limit_line(ax, result, "max_torque", "max torque")
     ax.set_ylabel("torque [N m]")
-    ax.set_xlabel("distance along the trench x [m]")
-    ax.legend(loc="best", fontsize=8)
-    for a in axes:
-        a.grid(alpha=0.3)
-    fig.tight_layout()
+    _finish_along_track(fig, axes)
     if not result.success:  # say why on the figure itself, below the axes
         import textwrap
 
