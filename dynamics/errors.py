@@ -7,7 +7,15 @@ that the CLI can print it verbatim and exit with status 2.
 from __future__ import annotations
 
 
-class ParameterError(ValueError):
+class InputError(ValueError):
+    """Bad input (a parameter, a preset name, a spec, a result file, a command line).
+
+    The base of every error the CLI prints as one line and answers with exit
+    status 2; anything else that escapes is a bug and keeps its traceback.
+    """
+
+
+class ParameterError(InputError):
     """A physical parameter or state is outside the range the model accepts.
 
     Parameters

@@ -47,6 +47,7 @@ Rovers
 
 from __future__ import annotations
 
+from .errors import InputError
 from .params import Rover, Soil, Wheel
 
 SOILS: dict[str, Soil] = {
@@ -100,7 +101,7 @@ ROVERS: dict[str, Rover] = {
 }
 
 
-class UnknownPreset(ValueError):
+class UnknownPreset(InputError):
     """A preset name that is not in the table; the message lists the allowed names."""
 
 

@@ -43,6 +43,7 @@ import numpy as np
 
 from .branching import EXACT, Ops
 from .contact import dynamic_sinkage
+from .errors import InputError
 from .params import Soil, Wheel, check_state
 from .wheel_closed_form import closed_form_sinkage, closed_form_state
 from .wheel_forces import WHEEL_OUTPUTS
@@ -54,16 +55,9 @@ _STATE = {"closed-form": closed_form_state, "reference": reference_state}
 _SINKAGE = {"closed-form": closed_form_sinkage, "reference": reference_sinkage}
 
 
-def _input_error(message: str) -> ValueError:
-    """A ValueError the CLI reports as one line with exit status 2."""
-    err = ValueError(message)
-    err.is_input_error = True  # type: ignore[attr-defined]
-    return err
-
-
 def _check_model(model: str) -> None:
     if model not in MODELS:
-        raise _input_error(f"model = '{model}' is unknown: allowed {', '.join(MODELS)}")
+        raise InputError(f"model = '{model}' is unknown: allowed {', '.join(MODELS)}")
 
 
 def wheel_state(soil: Soil, wheel: Wheel, sinkage, slip_ratio, slip_angle, *, ops: Ops = EXACT,
@@ -133,7 +127,7 @@ def wheel_function(soil: Soil, wheel: Wheel, *, given: str = "sinkage", ops: Ops
     [N]). Cached on its (hashable, frozen) arguments.
     """
     if given not in ("sinkage", "load"):
-        raise _input_error(f"given = '{given}' is unknown: allowed sinkage, load")
+        raise InputError(f"given = '{given}' is unknown: allowed sinkage, load")
     x, s, b = ca.SX.sym(given), ca.SX.sym("slip_ratio"), ca.SX.sym("slip_angle")
     build = wheel_state if given == "sinkage" else wheel_state_from_load
     out = build(soil, wheel, x, s, b, ops=ops, model=model, slip_sinkage=slip_sinkage)
@@ -160,7 +154,7 @@ def evaluate_wheel(soil: Soil, wheel: Wheel, *, slip_ratio, slip_angle, sinkage=
     :data:`WHEEL_OUTPUTS`. Inputs are validated (:func:`dynamics.params.check_state`).
     """
     if (sinkage is None) == (load is None):
-        raise _input_error("give exactly one of sinkage, load")
+        raise InputError("give exactly one of sinkage, load")
     given, value = ("sinkage", sinkage) if load is None else ("load", load)
     arrays = np.broadcast_arrays(*(np.asarray(a, dtype=float) for a in (value, slip_ratio, slip_angle)))
     shape = arrays[0].shape

@@ -12,6 +12,9 @@ import argparse
 import importlib
 import sys
 
+from dynamics.errors import InputError
+from planner.commands.common import UsageError
+
 #: sub-command name -> module in planner.commands exposing add_arguments(p) and run(args) -> int
 COMMANDS = {
     "wheel": "Evaluate one wheel: sinkage, contact angles and forces.",
@@ -19,10 +22,6 @@ COMMANDS = {
     "solve": "Solve a YAML schedule problem and write result.json, schedule.csv and plots.",
     "plot": "Redraw the plots of a result.json.",
 }
-
-
-class UsageError(ValueError):
-    """Bad command-line input: printed as one line, exit status 2."""
 
 
 class _Parser(argparse.ArgumentParser):
@@ -42,20 +41,12 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    from dynamics.errors import ParameterError
-    from dynamics.presets import UnknownPreset
-
     try:
         args = build_parser().parse_args(argv)
         return int(args._run(args) or 0)
-    except (UsageError, ParameterError, UnknownPreset) as exc:
+    except InputError as exc:  # parameters, presets, specs, result files, the command line
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    except ValueError as exc:  # spec validation and other input errors raise ValueError subclasses
-        if getattr(exc, "is_input_error", False):
-            print(f"error: {exc}", file=sys.stderr)
-            return 2
-        raise
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -16,6 +16,7 @@ import math
 from dataclasses import fields
 from pathlib import Path
 
+from dynamics.errors import InputError
 from planner.io import atomic_write_json, atomic_write_text
 from planner.result import Result, Station
 
@@ -51,10 +52,8 @@ def write_result(result: Result, out_dir: str | Path) -> dict[str, Path]:
     }
 
 
-class ResultFileError(ValueError):
+class ResultFileError(InputError):
     """A result.json that is missing or not a result: one line, exit status 2."""
-
-    is_input_error = True
 
 
 def read_result(path: str | Path) -> Result:

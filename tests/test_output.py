@@ -9,6 +9,7 @@ import math
 import numpy as np
 import pytest
 
+from dynamics.errors import InputError
 from planner.output import (SCHEDULE_COLUMNS, ResultFileError, read_result, schedule_csv, write_result)
 from planner.plots import FIGURES, choose_stations, write_plots
 from planner.result import Profiles, Result, SolverStats, Station, Verification
@@ -101,7 +102,7 @@ def test_read_result_errors_are_one_line_input_errors(tmp_path):
     bad.write_text('{"name": "x"}')
     with pytest.raises(ResultFileError, match="not a trenchplan result") as info:
         read_result(bad)
-    assert info.value.is_input_error and "\n" not in str(info.value)
+    assert isinstance(info.value, InputError) and "\n" not in str(info.value)
 
 
 def test_choose_stations_spreads_and_keeps_the_ends():

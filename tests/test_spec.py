@@ -8,10 +8,11 @@ import pytest
 import yaml
 
 from dynamics import presets
+from dynamics.errors import InputError
 from dynamics.params import DEG
 from planner.problem import INF, Problem
 from planner.spec import SpecError, load_spec, load_spec_text, parse_spec
-from planner.spec import _Loader  # the YAML 1.2 float reader the specs are loaded with
+from planner.spec_loader import _Loader  # the YAML 1.2 float reader the specs are loaded with
 
 BASE = """
 # Rear wheel digs a flat 12 mm trench on lunar simulant.
@@ -46,7 +47,7 @@ def error_of(mutate) -> str:
         problem_of(d)
     msg = str(info.value)
     assert "\n" not in msg and msg.startswith("problems/x.yaml: ")
-    assert info.value.is_input_error and isinstance(info.value, ValueError)
+    assert isinstance(info.value, InputError) and isinstance(info.value, ValueError)
     return msg
 
 

@@ -1,11 +1,15 @@
-"""Arguments shared by the one-wheel commands (``wheel`` and ``profile``)."""
+"""What the sub-commands share: :class:`UsageError` and the one-wheel arguments (``wheel`` and ``profile``)."""
 
 from __future__ import annotations
 
 import argparse
 import math
 
-from planner.cli import UsageError
+from dynamics.errors import InputError
+
+
+class UsageError(InputError):
+    """Bad command-line input: printed as one line, exit status 2."""
 
 
 def add_wheel_state_arguments(p: argparse.ArgumentParser, *, slip_angle_required: bool) -> None:

@@ -7,7 +7,7 @@ from pathlib import Path
 
 
 def _indices(text: str) -> list[int]:
-    from planner.cli import UsageError
+    from planner.commands.common import UsageError
 
     try:
         return [int(v) for v in text.split(",") if v.strip()]

@@ -1,0 +1,197 @@
+"""Reading YAML specs: the YAML 1.2 loader, pydantic errors as one-line :class:`planner.spec.SpecError`.
+
+The schema is :mod:`planner.spec`; this module turns text or files into a
+validated :class:`planner.spec.Spec` (``load_spec``, ``load_spec_text``,
+``parse_spec``, ``load_problem``, also importable from :mod:`planner.spec`).
+Every failure is one line naming the file, the YAML path and the allowed values.
+"""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+from typing import Annotated, Any, Union
+
+import yaml
+from pydantic import BaseModel, ValidationError
+
+from planner.problem import Problem
+from planner.spec import TARGET_KINDS, Spec, SpecError, TargetSpec, _show, _TargetBase
+
+
+class _Loader(yaml.SafeLoader):
+    """SafeLoader that reads YAML 1.2 floats such as ``1e-3`` (YAML 1.1 reads them as strings)."""
+
+
+def _mapping_without_duplicates(loader: _Loader, node: yaml.MappingNode, deep: bool = False) -> dict:
+    """A YAML mapping; a key given twice is an error (PyYAML would silently keep the last)."""
+    seen = set()
+    for key_node, _ in node.value:
+        key = loader.construct_object(key_node, deep=deep)
+        if key in seen:
+            raise yaml.constructor.ConstructorError(None, None, f"duplicate key '{key}'", key_node.start_mark)
+        seen.add(key)
+    return loader.construct_mapping(node, deep=deep)
+
+
+_Loader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _mapping_without_duplicates)
+_Loader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)$|^[-+]?(?:\d+\.\d*|\.\d+)$|"
+               r"^[-+]?\.(?:inf|Inf|INF)$|^\.(?:nan|NaN|NAN)$", re.X),
+    list("-+0123456789."),
+)
+
+
+def _loc(loc: tuple) -> str:
+    out = ""
+    for part in loc:
+        out += f"[{part}]" if isinstance(part, int) else (("." if out else "") + str(part))
+    return out
+
+
+def _strip_tags(loc: tuple) -> tuple:
+    """Drop the discriminator tag pydantic inserts after ``target`` (``target.ramp.width`` -> ``target.width``)."""
+    out = []
+    for i, part in enumerate(loc):
+        if i > 0 and loc[i - 1] == "target" and part in TARGET_KINDS:
+            continue
+        if isinstance(part, str) and part.startswith("function-"):  # BeforeValidator wrappers
+            continue
+        out.append(part)
+    return tuple(out)
+
+
+def _unwrap(t):
+    """Strip Optional[...] and Annotated[...] from a field annotation."""
+    import types
+    import typing
+
+    while True:
+        origin = typing.get_origin(t)
+        if origin is Annotated:
+            inner = typing.get_args(t)[0]
+            if typing.get_origin(inner) is Union and all(
+                    isinstance(a, type) and issubclass(a, _TargetBase) for a in typing.get_args(inner)):
+                return TargetSpec
+            t = inner
+        elif origin in (Union, types.UnionType):
+            if all(isinstance(a, type) and issubclass(a, _TargetBase) for a in typing.get_args(t)):
+                return TargetSpec
+            args = [a for a in typing.get_args(t) if a is not type(None)]
+            if len(args) != 1:
+                return t
+            t = args[0]
+        else:
+            return t
+
+
+def _model_at(loc: tuple):
+    """The pydantic model class at ``loc`` (pydantic's loc, tags included), for listing allowed keys."""
+    model: Any = Spec
+    for part in loc:
+        if model is TargetSpec:
+            model = TARGET_KINDS.get(part)
+            continue
+        if not (isinstance(model, type) and issubclass(model, BaseModel)) or part not in model.model_fields:
+            return None
+        model = _unwrap(model.model_fields[part].annotation)
+    return model if isinstance(model, type) and issubclass(model, BaseModel) else None
+
+
+_TYPE_REASONS = {
+    "float_type": "expected a number", "float_parsing": "expected a number",
+    "int_type": "expected an integer", "int_parsing": "expected an integer", "int_from_float": "expected an integer",
+    "bool_type": "expected true or false", "bool_parsing": "expected true or false",
+    "string_type": "expected a string", "tuple_type": "expected a list [lo, hi]",
+    "list_type": "expected a list", "model_type": "expected a mapping", "dict_type": "expected a mapping",
+    "model_attributes_type": "expected a mapping", "missing": "required key is missing",
+    "finite_number": "expected a finite number",
+}
+
+
+def _reason(err: dict) -> str:
+    typ = err["type"]
+    if typ == "extra_forbidden":
+        model = _model_at(err["loc"][:-1])
+        keys = ", ".join(model.model_fields) if model is not None else ""
+        return "unknown key" + (f"; allowed: {keys}" if keys else "")
+    if typ == "literal_error":
+        return "allowed " + err.get("ctx", {}).get("expected", "").replace("'", "")
+    if typ in ("union_tag_invalid", "union_tag_not_found"):
+        return "kind must be one of " + ", ".join(TARGET_KINDS)
+    if typ in ("too_short", "too_long"):
+        return err["msg"].lower()
+    return _TYPE_REASONS.get(typ, err["msg"])
+
+
+def _format(err: dict, source: str) -> str:
+    loc = _strip_tags(err["loc"])
+    where = _loc(loc) or "<top level>"
+    if err["type"] in ("missing", "union_tag_not_found"):
+        return f"{source}: {where}{'.kind' if err['type'] == 'union_tag_not_found' else ''}: {_reason(err)}"
+    if isinstance(err.get("input"), dict):  # a model-level rule: the path says enough
+        return f"{source}: {where}: {_reason(err)}"
+    return f"{source}: {where} = {_show(err.get('input'))}: {_reason(err)}"
+
+
+def _leading_comment(text: str) -> str:
+    """The comment block at the top of a spec (what it shows), without the ``#`` marks."""
+    lines = []
+    for line in text.splitlines():
+        s = line.strip()
+        if s.startswith("#"):
+            lines.append(s.lstrip("#").strip())
+        elif s or lines:
+            break
+    return " ".join(lines).strip()
+
+
+def parse_spec(data: Any, source: str = "<spec>", comment: str = "") -> Spec:
+    """Validate plain data (as loaded from YAML) into a :class:`Spec`; raises :class:`SpecError`."""
+    if data is None:
+        raise SpecError(f"{source}: empty spec")
+    if not isinstance(data, dict):
+        raise SpecError(f"{source}: expected a mapping of keys at the top level, got {type(data).__name__}")
+    try:
+        spec = Spec.model_validate(data)
+    except ValidationError as exc:
+        errors = exc.errors()
+        more = f" (and {len(errors) - 1} more)" if len(errors) > 1 else ""
+        first = errors[0]
+        raise SpecError(_format(first, source) + more, _loc(_strip_tags(first["loc"]))) from None
+    spec._source = source
+    spec._comment = comment
+    return spec
+
+
+def load_spec_text(text: str, source: str = "<spec>") -> Spec:
+    """Parse and validate YAML text."""
+    try:
+        data = yaml.load(text, Loader=_Loader)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" line {mark.line + 1}" if mark is not None else ""
+        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+        raise SpecError(f"{source}:{where} invalid YAML: {problem}") from None
+    return parse_spec(data, source, _leading_comment(text))
+
+
+def load_spec(path: str | Path) -> Spec:
+    """Read and validate a YAML spec file; every failure is a one-line :class:`SpecError`."""
+    p = Path(path)
+    try:
+        text = p.read_text()
+    except FileNotFoundError:
+        raise SpecError(f"{path}: no such spec file") from None
+    except (IsADirectoryError, PermissionError, UnicodeDecodeError) as exc:
+        raise SpecError(f"{path}: cannot read spec: {exc.__class__.__name__}") from None
+    return load_spec_text(text, str(path))
+
+
+def load_problem(path: str | Path) -> Problem:
+    """``load_spec(path).to_problem()``."""
+    return load_spec(path).to_problem()
+
+
+__all__ = ["load_spec", "load_spec_text", "parse_spec", "load_problem"]
