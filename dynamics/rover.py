@@ -119,6 +119,42 @@ def static_loads(rover: Rover) -> dict[str, float]:
     return {p: (front if is_front(p) else rear) for p in WHEEL_POSITIONS}
 
 
+def terrain_loads(rover: Rover, contact_z: dict):
+    """Vertical wheel loads [N] of the rover standing on uneven ground (multi-pass terrain).
+
+    ``contact_z``: position -> height [m] of the surface each wheel rests on
+    (numbers or casadi expressions). With a differential the body pitches by
+    the mean of its two rockers' pitches, theta = mean atan2(z_front - z_rear, L),
+    and rolls by phi = atan2(z_left - z_right, track) (sides' mean heights; phi > 0
+    right side down). The weight W acts at the centre of gravity, taken at the
+    pivot height ``h = pivot_height`` above the ground (the Rover has no CG height
+    of its own), so its horizontal lever arms shift by -h tan(theta) forward and
+    +h tan(phi) to the right:
+
+        share_front = 1/2 + cg_x / L - (h / L) tan(theta),   share_rear = 1 - share_front
+        share_right = 1/2 + (h / track) tan(phi),             share_left = 1 - share_right
+        N_i = W share_(front|rear) share_(left|right)
+
+    On level ground this is :func:`static_loads` (lever rule) and the loads
+    always sum to W. Approximations: the slope's along-ground weight component is
+    left to traction (the loads are W's vertical split); the attitude is that of
+    the plane through the contact points, the rockers' own pitches differ from
+    the body's by the differential only (no per-rocker lever change); small
+    slopes (the shares are not clipped, a share < 0 means tipping).
+    """
+    half_l = 0.5 * rover.wheelbase
+    h = rover.pivot_height
+    pitch = 0.5 * sum(ca.atan2(contact_z["front-" + s] - contact_z["rear-" + s], rover.wheelbase)
+                      for s in ("left", "right"))
+    roll = ca.atan2(0.5 * (contact_z["front-left"] + contact_z["rear-left"])
+                    - 0.5 * (contact_z["front-right"] + contact_z["rear-right"]), rover.track)
+    front = 0.5 * (1.0 + rover.cg_x / half_l) - h / rover.wheelbase * ca.tan(pitch)
+    right = 0.5 + h / rover.track * ca.tan(roll)
+    w = rover.weight
+    return {p: w * (front if is_front(p) else 1 - front) * (right if side(p) == "right" else 1 - right)
+            for p in WHEEL_POSITIONS}
+
+
 def force_along_travel(state: dict, slip_angle=0.0):
     """F_t = Fx cos(beta) - Fy sin(beta) - bulldozing cos(beta) [N], positive forward."""
     c, s = ca.cos(slip_angle), ca.sin(slip_angle)
@@ -304,7 +340,7 @@ def rover_forces(soil: Soil, rover: Rover, trenching: str, states: dict[str, dic
 
 __all__ = [
     "WHEEL_POSITIONS", "BULLDOZING_DEPTH_FRACTION", "is_front", "side", "rocker_partner",
-    "driving_positions", "wheel_x", "wheel_y", "static_loads", "force_along_travel", "lateral_force",
+    "driving_positions", "wheel_x", "wheel_y", "static_loads", "terrain_loads", "force_along_travel", "lateral_force",
     "trenching_resistance", "net_traction", "lateral_balance", "lateral_capacity", "lateral_margin",
     "rocker_moment", "rocker_load_transfer", "free_pivot_loads", "wheel_power", "rover_forces",
 ]

@@ -152,7 +152,7 @@ def _check_path(height_map: HeightMap, path_xy) -> np.ndarray:
     return path
 
 
-def _project(path: np.ndarray, pts: np.ndarray):
+def project_to_path(path: np.ndarray, pts: np.ndarray):
     """Nearest-segment coordinates of points: (segment k, along-segment t [m], lateral [m], valid).
 
     lateral > 0 to the right of travel, i.e. along (u_y, -u_x) for the unit tangent u.
@@ -203,7 +203,7 @@ def apply_cross_section(height_map: HeightMap, path_xy, profile) -> HeightMap:
     """
     path = _check_path(height_map, path_xy)
     X, Y = np.meshgrid(height_map.x_nodes, height_map.y_nodes, indexing="ij")
-    k, t, lateral, valid = _project(path, np.column_stack([X.ravel(), Y.ravel()]))
+    k, t, lateral, valid = project_to_path(path, np.column_stack([X.ravel(), Y.ravel()]))
     seg = np.linalg.norm(np.diff(path, axis=0), axis=1)
     if callable(profile):
         arc = np.concatenate([[0.0], np.cumsum(seg)])[k] + t
@@ -223,4 +223,4 @@ def apply_cross_section(height_map: HeightMap, path_xy, profile) -> HeightMap:
     return HeightMap(height_map.x0, height_map.y0, height_map.spacing, height_map.z + dz.reshape(X.shape))
 
 
-__all__ = ["HeightMap", "evaluate_height", "apply_cross_section"]
+__all__ = ["HeightMap", "evaluate_height", "project_to_path", "apply_cross_section"]
