@@ -336,7 +336,7 @@ def free_pivot_sinkages(key: StageKey, s_t, beta_t, s_d, iterations: int = NEWTO
 def eval_stage(key: StageKey, fixed: bool) -> ca.Function:
     """Stage with sinkages from the loads (exact or smooth).
 
-    Inputs: ``u`` = [s_t, beta_t, s_d, z_fixed] (z_fixed [m] is used only when
+    Inputs: ``uz`` = [s_t, beta_t, s_d, z_fixed] (the schedule u of one station, then z_fixed [m], used only when
     ``fixed``: the trenching wheel held at that sinkage), ``target``, ``w``, ``speed``.
     Outputs: ``out`` (:data:`STAGE_OUTPUTS`), ``z`` [ny], the achieved profile, and
     ``extra`` (:data:`EVAL_EXTRA`). Static loads: the rocker moment's load
@@ -346,16 +346,16 @@ def eval_stage(key: StageKey, fixed: bool) -> ca.Function:
     Free pivots (:func:`free_pivot_sinkages`): the loads are the equilibrium's,
     so ``extra`` is the trenching wheel's actual load shift and sinkage.
     """
-    u = ca.SX.sym("u", 4)
+    uz = ca.SX.sym("uz", 4)
     target, wq, speed = ca.SX.sym("target", key.ny), ca.SX.sym("w", key.ny), ca.SX.sym("speed")
     if key.free_pivot:
-        h0 = free_pivot_sinkages(key, u[0], u[1], u[2])
+        h0 = free_pivot_sinkages(key, uz[0], uz[1], uz[2])
     else:
-        loads = _role_loads(key, None, u[1])
-        h0 = _sinkages_from_loads(key, loads, u[0], u[1], u[2], only=("df", "dr") if fixed else None)
+        loads = _role_loads(key, None, uz[1])
+        h0 = _sinkages_from_loads(key, loads, uz[0], uz[1], uz[2], only=("df", "dr") if fixed else None)
         if fixed:
-            h0["t"] = u[3]
-    parts = _station(key, u[0], u[1], u[2], h0)
+            h0["t"] = uz[3]
+    parts = _station(key, uz[0], uz[1], uz[2], h0)
     out = _outputs(key, target, wq, speed, parts)
     load_t = rv.static_loads(key.rover)[key.trenching]
     if key.free_pivot:
@@ -365,11 +365,11 @@ def eval_stage(key: StageKey, fixed: bool) -> ca.Function:
         shift = (1.0 if rv.is_front(key.trenching) else -1.0) * forces["load_transfer_front"]
         # a wheel cannot carry less than nothing: floor the shifted load at 1 % of the static load
         shifted = key.ops.max(load_t + shift, 0.01 * load_t, 1e-3)
-        z_free = wh.sinkage_from_load(key.soil, key.rover.wheel, shifted, _load_slip(key, u[0]), u[1],
+        z_free = wh.sinkage_from_load(key.soil, key.rover.wheel, shifted, _load_slip(key, uz[0]), uz[1],
                                       ops=key.ops, model=key.model)
-    return ca.Function("eval_stage", [u, target, wq, speed],
+    return ca.Function("eval_stage", [uz, target, wq, speed],
                        [ca.vertcat(*[out[k] for k in STAGE_OUTPUTS]), parts["z_grid"], ca.vertcat(shift, z_free)],
-                       ["u", "target", "w", "speed"], ["out", "z", "extra"])
+                       ["uz", "target", "w", "speed"], ["out", "z", "extra"])
 
 
 def unpack(out: np.ndarray, names: tuple[str, ...] = STAGE_OUTPUTS) -> dict[str, np.ndarray]:

@@ -25,82 +25,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from dynamics.rover import static_loads
+from planner.evaluation import evaluate, largest_torque, station_violations
 from planner.problem import Interval, Problem
 from planner.result import CONSTRAINT_GROUPS
-from planner.stage import EVAL_EXTRA, StageKey, eval_stage, grid_weights, unpack
 
 _PRETTY = {"traction": "N", "lateral": "N", "load-balance": "N", "sinkage": "m", "torque": "N m",
            "bounds": "of the span", "rates": "of the limit"}
-
-
-def weighted_points(problem: Problem) -> np.ndarray:
-    """Indices of the lateral grid points with a positive target weight (all if none is).
-
-    Points of zero weight add nothing to the profile mismatch, so the NLP
-    samples the trench model only at these (same objective, smaller stage).
-    """
-    idx = np.flatnonzero(np.asarray(problem.target.weight, dtype=float) > 0)
-    return idx if idx.size else np.arange(len(problem.target.y))
-
-
-def stage_key(problem: Problem, *, exact: bool, model: str | None = None, weighted_only: bool = False) -> StageKey:
-    """StageKey of ``problem`` for the exact or the NLP's smooth variant.
-
-    ``weighted_only``: the lateral grid reduced to :func:`weighted_points` (the NLP's stage).
-    """
-    y = np.asarray(problem.target.y, dtype=float)
-    if weighted_only:
-        y = y[weighted_points(problem)]
-    return StageKey(
-        soil=problem.soil, rover=problem.rover, trenching=problem.trenching_wheel,
-        y=tuple(float(v) for v in y), model=model or problem.solver.model,
-        sharpness=None if exact else float(problem.solver.sharpness), slip_sinkage=problem.slip_sinkage,
-        load_model=problem.load_model,
-    )
-
-
-def nlp_target(problem: Problem) -> tuple[np.ndarray, np.ndarray]:
-    """(target z [ny' x n], weights [ny']) on the NLP's weighted grid points.
-
-    The weights are the full grid's trapezoid weights (:func:`planner.stage.grid_weights`)
-    restricted to those points, so the mismatch equals the full grid's.
-    """
-    idx = weighted_points(problem)
-    wq = grid_weights(problem.target.y, problem.target.weight)
-    return problem.target.z_array().T[idx], wq[idx]
-
-
-def station_weights(problem: Problem) -> np.ndarray:
-    """Along-track quadrature weights dx_k [m] (trapezoid; 1 m for a single station)."""
-    x = problem.x
-    if x.size == 1:
-        return np.ones(1)
-    w = np.zeros_like(x)
-    w[1:] += 0.5 * np.diff(x)
-    w[:-1] += 0.5 * np.diff(x)
-    return w
-
-
-def evaluate(problem: Problem, s_t, beta_t, s_d, *, exact: bool = True, model: str | None = None) -> dict:
-    """Evaluate a schedule station by station (sinkages from loads).
-
-    Returns a dict of arrays over stations: every name of
-    :data:`planner.stage.STAGE_OUTPUTS` and :data:`planner.stage.EVAL_EXTRA`
-    plus ``z`` (achieved profiles, stations x grid [m]).
-    """
-    key = stage_key(problem, exact=exact, model=model)
-    fixed = problem.sinkage_mode == "fixed"
-    n = problem.n_stations
-    f = eval_stage(key, fixed).map(n)
-    zf = problem.fixed_sinkage if fixed else 0.0
-    u = np.vstack([np.asarray(s_t, float), np.asarray(beta_t, float), np.asarray(s_d, float),
-                   np.full(n, zf)])
-    wq = grid_weights(problem.target.y, problem.target.weight)
-    out, z, extra = f(u, problem.target.z_array().T, wq, problem.speed)
-    res = unpack(np.asarray(out))
-    res.update(unpack(np.asarray(extra), EVAL_EXTRA))
-    res["z"] = np.asarray(z).T
-    return res
 
 
 def _interval_violation(x: np.ndarray, iv: Interval) -> np.ndarray:
@@ -160,27 +91,16 @@ def verify(problem: Problem, s_t, beta_t, s_d, *, model: str | None = None) -> V
     ev = evaluate(problem, s_t, beta_t, s_d, exact=True, model=model)
     c = problem.constraints
     n = problem.n_stations
-    zeros = np.zeros(n)
     dt = np.diff(problem.t) if n > 1 else np.ones(0)
-    loads = _loads(problem)
-    viol: dict[str, np.ndarray] = {}
-    if c.enforce_traction:
-        viol["traction"] = np.maximum(c.traction_margin - ev["net_traction"], 0.0)
-        viol["lateral"] = np.maximum(-ev["lateral_margin"], 0.0)
-    else:
-        viol["traction"] = zeros
-        viol["lateral"] = zeros
+    local = station_violations(problem, ev)     # traction, lateral, torque, sinkage
+    viol = {"traction": local["traction"], "lateral": local["lateral"]}
     viol["bounds"] = np.maximum.reduce([_interval_violation(s_t, c.slip_ratio_t),
                                         _interval_violation(beta_t, c.slip_angle_t),
                                         _interval_violation(s_d, c.slip_ratio_d)])
     viol["rates"] = np.maximum.reduce([_rate_violation(s_t, dt, c.rate_slip_ratio_t),
                                        _rate_violation(beta_t, dt, c.rate_slip_angle_t),
                                        _rate_violation(s_d, dt, c.rate_slip_ratio_d)])
-    deepest = np.maximum.reduce([ev["z_t"], ev["z_df"], ev["z_dr"], ev["z_p"]])
-    viol["sinkage"] = np.maximum(deepest - c.max_sinkage, 0.0) if math.isfinite(c.max_sinkage) else zeros
-    torque = np.maximum.reduce([np.abs(ev["torque_t"]), np.abs(ev["torque_df"]), np.abs(ev["torque_dr"]),
-                                np.abs(ev["torque_p"])])
-    viol["torque"] = np.maximum(torque - c.max_torque, 0.0) if math.isfinite(c.max_torque) else zeros
+    viol["sinkage"], viol["torque"] = local["sinkage"], local["torque"]
     # free pivots: the residual of the equilibrium loads (planner.stage.free_pivot_sinkages)
     res = [np.abs(ev["res_df"]), np.abs(ev["res_dr"]), np.abs(ev["res_p"])]
     if problem.sinkage_mode == "load":
@@ -189,16 +109,10 @@ def verify(problem: Problem, s_t, beta_t, s_d, *, model: str | None = None) -> V
     # NaN (a failed root or an undefined state) is a violation, not a pass.
     for g, v in viol.items():
         viol[g] = np.where(np.isfinite(v), v, np.inf)
-    ev["max_torque"] = torque
-    ev["loads"] = loads
+    ev["max_torque"] = largest_torque(ev)
+    ev["loads"] = static_loads(problem.rover)
     assert set(viol) == set(CONSTRAINT_GROUPS)
     return VerificationReport(problem.solver.verify_tol, ev, viol)
 
 
-def _loads(problem: Problem) -> dict:
-    from dynamics.rover import static_loads
-
-    return static_loads(problem.rover)
-
-
-__all__ = ["weighted_points", "nlp_target", "stage_key", "station_weights", "evaluate", "verify", "VerificationReport"]
+__all__ = ["verify", "VerificationReport"]

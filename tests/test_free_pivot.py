@@ -20,7 +20,8 @@ from planner.problem import Constraints, Problem
 from planner.schedule import solve
 from planner.spec import SpecError, load_problem, load_spec_text
 from planner.stage import eval_stage, grid_weights, nlp_stage, unpack
-from planner.verify import evaluate, stage_key, verify
+from planner.evaluation import evaluate, stage_key
+from planner.verify import verify
 
 ROOT = Path(__file__).resolve().parents[1]
 ROVER = presets.rover("k10-mini")

@@ -14,7 +14,8 @@ from planner import targets
 from planner.problem import Constraints, Interval, Problem, SolverOptions, Target, Weights
 from planner.result import Result
 from planner.schedule import ScheduleSolver, schedule_objective, solve
-from planner.verify import evaluate, verify
+from planner.evaluation import evaluate
+from planner.verify import verify
 
 ROVER = presets.rover("k10-mini")
 Y = targets.lateral_grid(ROVER.wheel, points=41)

@@ -9,7 +9,7 @@ from planner import targets
 from planner.problem import Problem
 from planner.stage import (STAGE_OUTPUTS, eval_stage, grid_weights, nlp_stage, profile_cost_function,
                            profile_cost_matrix_function, unpack)
-from planner.verify import stage_key
+from planner.evaluation import stage_key
 
 ROVER = presets.rover("k10-mini")
 Y = targets.lateral_grid(ROVER.wheel, points=31)

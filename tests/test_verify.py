@@ -12,7 +12,8 @@ from dynamics.trench import evaluate_trench
 from dynamics.wheel import evaluate_wheel
 from planner import targets
 from planner.problem import Constraints, Interval, Problem
-from planner.verify import evaluate, verify
+from planner.evaluation import evaluate
+from planner.verify import verify
 
 ROVER = presets.rover("k10-mini")
 SOIL = presets.soil("toyoura")
