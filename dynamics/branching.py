@@ -15,7 +15,8 @@ exact variant. The physics code picks widths that make sense for the quantity
 Notes
 -----
 ``if_else`` is never used by the smooth variant: its derivative ignores the
-condition (see ``shared/notes/casadi.md``).
+condition (it is the derivative of the branch taken), so a gradient-based
+solver would never see the switch.
 """
 
 from __future__ import annotations

@@ -7,8 +7,8 @@ Soils
     phi 29 deg, c 0, n 1.0, k_c 0.9 kN/m^(n+1), k_phi 1523.4 kN/m^(n+2),
     K 0.025 m. Density not given: 1500 kg/m^3 assumed (typical loose sand).
 ``icra2019-calibrated``
-    A later calibration of the same sand by the seed paper's authors, as
-    recorded in ``shared/notes/terramechanics.md``: lumped k = k_c/b + k_phi =
+    A later (unpublished) calibration of the same sand by the seed paper's
+    authors: lumped k = k_c/b + k_phi =
     8000 kN/m^(n+2) (stored as k_phi, k_c = 0), n = 1.46, c = 1.0 kPa,
     phi 29 deg, K = 0.021 m, density 1330 kg/m^3. The slip-dependent exponent
     (+0.01 s) is not modelled.
@@ -59,8 +59,7 @@ SOILS: dict[str, Soil] = {
     "icra2019-calibrated": Soil.from_table(
         phi_deg=29.0, c_kpa=1.0, n=1.46, k_c_table=0.0, k_phi_table=8000.0, K=0.021,
         density=1330.0, name="icra2019-calibrated",
-        source="later calibration of Soil Direct #90 by the seed paper's authors "
-        "(shared/notes/terramechanics.md)",
+        source="later calibration of Soil Direct #90 by the seed paper's authors (unpublished)",
     ),
     "dry-sand": Soil.from_table(
         phi_deg=28.0, c_kpa=1.04, n=1.1, k_c_table=0.99, k_phi_table=1528.43, K=0.025,

@@ -57,14 +57,18 @@ from __future__ import annotations
 
 import math
 
+from typing import Literal, get_args
+
 import casadi as ca
 
 from .branching import EXACT, Ops
 from .kinematics import spin_ratio
 from .params import Rover, Soil
 
-#: Wheel positions, as in planner.problem.
-WHEEL_POSITIONS: tuple[str, ...] = ("front-left", "front-right", "rear-left", "rear-right")
+#: A wheel position (the type of spec and Problem fields that name a wheel).
+WheelPosition = Literal["front-left", "front-right", "rear-left", "rear-right"]
+#: The four wheel positions, in this order wherever positions are listed.
+WHEEL_POSITIONS: tuple[str, ...] = get_args(WheelPosition)
 
 #: Depth of the frontal bulldozing resultant as a fraction of sinkage (linear passive pressure).
 BULLDOZING_DEPTH_FRACTION = 2.0 / 3.0

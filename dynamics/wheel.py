@@ -1,6 +1,6 @@
 """One rigid grousered wheel in deformable soil, at any slip ratio and slip angle.
 
-Public API of the wheel-soil model (issue 2). The physics: Wong-Reece normal
+Public API of the wheel-soil model. The physics: Wong-Reece normal
 stress with Bekker's pressure-sinkage law, Janosi-Hanamoto shear with the
 Mohr-Coulomb limit, extended to slip angle as in Ishigami et al. (2007)
 (lateral shear and side-wall bulldozing in Fy), frontal bulldozing after the
@@ -102,6 +102,16 @@ def sinkage_from_load(soil: Soil, wheel: Wheel, load, slip_ratio, slip_angle, *,
     return _SINKAGE[model](soil, wheel, load, slip_ratio, slip_angle, ops)
 
 
+def load_slip_ratio(slip_ratio, slip_sinkage: bool):
+    """The slip ratio at which the static sinkage carries the wheel's load.
+
+    With slip-sinkage (dissertation eq. 3.29) the sinkage that carries the load
+    is the static one, h0 at s = 0 (same slip angle), and the wheel runs at
+    h0 + c4 max(s, 0); without it the sinkage carries the load at the running slip.
+    """
+    return 0.0 * slip_ratio if slip_sinkage else slip_ratio
+
+
 def wheel_state_from_load(soil: Soil, wheel: Wheel, load, slip_ratio, slip_angle, *, ops: Ops = EXACT,
                           model: str = "closed-form", slip_sinkage: bool = False) -> dict:
     """Wheel outputs under a vertical ``load`` [N]; Fz == load to the model's accuracy.
@@ -111,11 +121,9 @@ def wheel_state_from_load(soil: Soil, wheel: Wheel, load, slip_ratio, slip_angle
     h = h0 + c4 max(s, 0) (eq. 3.29): the sinkage is then kinematic, and Fz
     reports what that sinkage carries (no longer equal to ``load`` for s > 0).
     """
-    if slip_sinkage:
-        h0 = sinkage_from_load(soil, wheel, load, 0.0 * slip_ratio, slip_angle, ops=ops, model=model)
-        return wheel_state(soil, wheel, h0, slip_ratio, slip_angle, ops=ops, model=model, slip_sinkage=True)
-    z0 = sinkage_from_load(soil, wheel, load, slip_ratio, slip_angle, ops=ops, model=model)
-    return wheel_state(soil, wheel, z0, slip_ratio, slip_angle, ops=ops, model=model)
+    h0 = sinkage_from_load(soil, wheel, load, load_slip_ratio(slip_ratio, slip_sinkage), slip_angle, ops=ops,
+                           model=model)
+    return wheel_state(soil, wheel, h0, slip_ratio, slip_angle, ops=ops, model=model, slip_sinkage=slip_sinkage)
 
 
 @functools.lru_cache(maxsize=64)
@@ -169,5 +177,5 @@ def evaluate_wheel(soil: Soil, wheel: Wheel, *, slip_ratio, slip_angle, sinkage=
     return {k: np.asarray(v).reshape(shape) for k, v in zip(WHEEL_OUTPUTS, res)}
 
 
-__all__ = ["WHEEL_OUTPUTS", "MODELS", "wheel_state", "sinkage_from_load", "wheel_state_from_load",
+__all__ = ["WHEEL_OUTPUTS", "MODELS", "wheel_state", "sinkage_from_load", "wheel_state_from_load", "load_slip_ratio",
            "wheel_function", "evaluate_wheel"]

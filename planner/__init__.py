@@ -1,4 +1,4 @@
-"""trenchplan planner: specs, schedule NLPs, routes, batch solving, results, plots and the CLI.
+"""trenchplan planner: specs, schedule NLPs, exact verification, results, plots and the CLI.
 
 Uses :mod:`dynamics`; :mod:`dynamics` never imports :mod:`planner`.
 """

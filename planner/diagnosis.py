@@ -9,8 +9,6 @@ message names the violated group and by how much.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from dynamics.params import DEG

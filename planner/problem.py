@@ -3,8 +3,8 @@
 A YAML spec (:mod:`planner.spec`) is validated and converted into a
 :class:`Problem`; the solver (:mod:`planner.schedule`) consumes only this.
 Everything here is numbers, tuples and the frozen parameter dataclasses of
-:mod:`dynamics.params`, so a Problem crosses a process boundary (a local pool
-or a Dask worker) as is and the solver is built inside the worker.
+:mod:`dynamics.params`, so a Problem pickles as is (the solver is rebuilt from
+it wherever it is solved).
 """
 
 from __future__ import annotations
@@ -16,9 +16,7 @@ from typing import Literal
 import numpy as np
 
 from dynamics.params import Rover, Soil
-
-WheelPosition = Literal["front-left", "front-right", "rear-left", "rear-right"]
-WHEEL_POSITIONS: tuple[str, ...] = ("front-left", "front-right", "rear-left", "rear-right")
+from dynamics.rover import WHEEL_POSITIONS
 
 LOAD_MODELS: tuple[str, ...] = ("static", "free-pivot")
 
@@ -121,7 +119,9 @@ class SolverOptions:
     tol : float
         IPOPT tolerance.
     multistart : int
-        Number of starting points from a coarse (s, beta) grid (1 = warm start only).
+        Starts from the exact coarse (s_t, beta_t, s_d) grid: grid points per anchor
+        station (half that from the second anchor on) and fallback schedules
+        (:mod:`planner.starts`); at least 1. A matching ``warm_start`` replaces them.
     verify_tol : float
         Tolerance of the exact-model verification [N for traction, m for sinkage,
         N m for torque, relative for bounds].

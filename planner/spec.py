@@ -33,6 +33,7 @@ from pydantic_core import PydanticCustomError
 from dynamics import presets
 from dynamics.errors import InputError, ParameterError
 from dynamics.params import DEG, Rover, Soil, Wheel
+from dynamics.rover import WheelPosition
 from planner import targets as tg
 from planner.problem import (INF, WHEEL_POSITIONS, Constraints, Interval, Problem, SolverOptions, Target,
                              Weights)
@@ -464,7 +465,7 @@ class Spec(_Model):
     description: str | None = None
     soil: Annotated[SoilSpec, BeforeValidator(_preset_name)]
     rover: Annotated[RoverSpec, BeforeValidator(_preset_name)]
-    trenching_wheel: Literal["front-left", "front-right", "rear-left", "rear-right"]
+    trenching_wheel: WheelPosition
     trench: TrenchSpec
     target: TargetSpec
     constraints: ConstraintsSpec = ConstraintsSpec()

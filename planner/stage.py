@@ -170,12 +170,6 @@ def _slips(key: StageKey, role: str, s_t, beta_t, s_d):
     return (s_t, beta_t) if role == "t" else (s_d, 0.0)
 
 
-def _load_slip(key: StageKey, s):
-    # With slip-sinkage (dissertation eq. 3.29) the sinkage that carries the load is the
-    # static one, h0 at s = 0, and the wheel runs at h0 + c4 s (dynamics.wheel.wheel_state_from_load).
-    return 0.0 * s if key.slip_sinkage else s
-
-
 def _wheel_states(key: StageKey, h0: dict, s_t, beta_t, s_d, only=None):
     """Running wheel state and the load-carrying Fz per role (of the roles in ``only``, default all)."""
     soil, w, kw = key.soil, key.rover.wheel, dict(ops=key.ops, model=key.model)
@@ -183,7 +177,7 @@ def _wheel_states(key: StageKey, h0: dict, s_t, beta_t, s_d, only=None):
     for role in only or roles(key):
         s, b = _slips(key, role, s_t, beta_t, s_d)
         st[role] = wh.wheel_state(soil, w, h0[role], s, b, slip_sinkage=key.slip_sinkage, **kw)
-        fz[role] = (wh.wheel_state(soil, w, h0[role], _load_slip(key, s), b, **kw)["Fz"]
+        fz[role] = (wh.wheel_state(soil, w, h0[role], wh.load_slip_ratio(s, key.slip_sinkage), b, **kw)["Fz"]
                     if key.slip_sinkage else st[role]["Fz"])
     return st, fz
 
@@ -277,7 +271,8 @@ def _sinkages_from_loads(key: StageKey, loads: dict, s_t, beta_t, s_d, only=None
     out = {}
     for role in only or roles(key):
         s, b = _slips(key, role, s_t, beta_t, s_d)
-        out[role] = wh.sinkage_from_load(key.soil, key.rover.wheel, loads[role], _load_slip(key, s), b,
+        out[role] = wh.sinkage_from_load(key.soil, key.rover.wheel, loads[role],
+                                         wh.load_slip_ratio(s, key.slip_sinkage), b,
                                          ops=key.ops, model=key.model)
     return out
 
@@ -365,7 +360,8 @@ def eval_stage(key: StageKey, fixed: bool) -> ca.Function:
         shift = (1.0 if rv.is_front(key.trenching) else -1.0) * forces["load_transfer_front"]
         # a wheel cannot carry less than nothing: floor the shifted load at 1 % of the static load
         shifted = key.ops.max(load_t + shift, 0.01 * load_t, 1e-3)
-        z_free = wh.sinkage_from_load(key.soil, key.rover.wheel, shifted, _load_slip(key, uz[0]), uz[1],
+        z_free = wh.sinkage_from_load(key.soil, key.rover.wheel, shifted,
+                                      wh.load_slip_ratio(uz[0], key.slip_sinkage), uz[1],
                                       ops=key.ops, model=key.model)
     return ca.Function("eval_stage", [uz, target, wq, speed],
                        [ca.vertcat(*[out[k] for k in STAGE_OUTPUTS]), parts["z_grid"], ca.vertcat(shift, z_free)],

@@ -25,7 +25,7 @@ solver: {multistart: 2}
 """
 
 # On the seed paper's Table I sand the drawbar pull of a 10 N K10 mini wheel is negative at every slip
-# (shared notes, "What these numbers mean for traction"): no schedule keeps net traction positive.
+# (docs/wheel.md, "Physics check"): no schedule keeps net traction positive.
 INFEASIBLE = """
 # No traction on icra2019 sand.
 soil: icra2019
@@ -50,8 +50,7 @@ def solved(tmp_path_factory):
 def test_solve_writes_result_schedule_and_figures(solved):
     code, out = solved
     data = json.loads((out / "result.json").read_text())
-    assert code == (0 if data["success"] else 1)
-    assert data["status"] in ("success", "infeasible", "not-converged", "verification-failed")
+    assert data["status"] == "success" and data["success"] is True and code == 0, data["message"]
     for key in ("iterations", "return_status", "wall_time"):
         assert key in data["solver"]
     assert data["soil"]["name"] == "lunar" and data["wheel"]["name"] == "k10-mini"

@@ -11,10 +11,9 @@ import pytest
 from dynamics import presets
 from dynamics.params import DEG
 from planner import targets
-from planner.problem import Constraints, Interval, Problem, SolverOptions, Target, Weights
-from planner.result import Result
-from planner.schedule import ScheduleSolver, schedule_objective, solve
 from planner.evaluation import evaluate
+from planner.problem import Constraints, Interval, Problem, SolverOptions, Target, Weights
+from planner.schedule import ScheduleSolver, schedule_objective, solve
 from planner.verify import verify
 
 ROVER = presets.rover("k10-mini")
@@ -69,15 +68,21 @@ def test_traction_margin_and_bounds_hold_on_the_exact_models(reachable):
     assert np.allclose(r.column("net_traction"), rep.evaluation["net_traction"])
 
 
-def test_result_is_json_and_round_trips(reachable):
-    _, r = reachable
+def test_result_records_the_exact_evaluation_of_its_own_schedule(reachable):
+    """What the JSON says about each station is the exact models at the schedule it lists."""
+    p, r = reachable
     d = json.loads(json.dumps(r.to_dict(), allow_nan=False))
-    for key in ("name", "status", "success", "message", "solver", "verification", "soil", "wheel", "rover",
-                "trenching_wheel", "stations", "profiles"):
-        assert key in d
-    assert set(d["solver"]) == {"iterations", "return_status", "wall_time", "objective", "multistart_runs"}
-    assert len(d["profiles"]["achieved"]) == len(X4) and len(d["profiles"]["achieved"][0]) == len(Y)
-    assert Result.from_dict(d).to_dict() == r.to_dict()
+    st = d["stations"]
+    u = np.array([[s["s_t"] for s in st], [s["beta_t_deg"] * DEG for s in st], [s["s_d"] for s in st]])
+    ev = evaluate(p, *u, exact=True)
+    assert np.shape(d["profiles"]["achieved"]) == (len(X4), len(Y))
+    np.testing.assert_allclose(d["profiles"]["achieved"], ev["z"], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(d["profiles"]["target"], p.target.z_array(), rtol=0, atol=0)
+    np.testing.assert_allclose([s["sinkage"] for s in st], ev["z_t"], rtol=1e-12)
+    np.testing.assert_allclose([s["depth"] for s in st], ev["depth"], rtol=1e-12)
+    np.testing.assert_allclose([s["net_traction"] for s in st], ev["net_traction"], rtol=1e-12)
+    # the recorded objective is the NLP's J of that schedule (smooth model, sinkages at the loads)
+    assert d["solver"]["objective"] == pytest.approx(schedule_objective(p, *u)["objective"], rel=1e-4)
 
 
 def test_warm_start_reproduces_the_optimum_in_one_run(reachable):
@@ -126,7 +131,7 @@ def test_rate_limits_hold_along_a_depth_ramp():
 
 
 def test_paper_soil_cannot_keep_traction_and_says_why():
-    # Seed paper Table I soil under 10 N per wheel: every wheel's pull is negative (notes).
+    # Seed paper Table I soil under 10 N per wheel: every wheel's pull is negative (docs/wheel.md, Physics check).
     p = base_problem(soil=presets.soil("icra2019"), constraints=Constraints(traction_margin=0.0))
     r = solve(p)
     assert r.status == "infeasible" and not r.success

@@ -6,10 +6,10 @@ import pytest
 from dynamics import presets
 from dynamics.params import DEG
 from planner import targets
+from planner.evaluation import stage_key
 from planner.problem import Problem
 from planner.stage import (STAGE_OUTPUTS, eval_stage, grid_weights, nlp_stage, profile_cost_function,
                            profile_cost_matrix_function, unpack)
-from planner.evaluation import stage_key
 
 ROVER = presets.rover("k10-mini")
 Y = targets.lateral_grid(ROVER.wheel, points=31)

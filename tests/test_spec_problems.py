@@ -34,11 +34,24 @@ def test_the_set_covers_the_issue_list():
     assert testbed.sinkage_mode == "fixed" and testbed.fixed_sinkage == pytest.approx(0.015)
     assert not testbed.constraints.enforce_traction
     assert np.max(-testbed.target.z_array()) == pytest.approx(0.012)
-    assert problems["k10-rear"].trenching_wheel.startswith("rear")
-    assert problems["k10-front"].trenching_wheel.startswith("front")
-    assert problems["cable-trench"].target.kind.startswith("one-side")
-    assert problems["depth-ramp"].target.kind == "ramp"
-    assert problems["infeasible"].constraints.enforce_traction
+    assert testbed.soil.name == "icra2019" and testbed.trenching_wheel == "front-right"
+    # front vs rear: the same problem but for the trenching wheel (the same side's rear / front), free pivots
+    rear, front = problems["k10-rear"], problems["k10-front"]
+    assert (rear.trenching_wheel, front.trenching_wheel) == ("rear-right", "front-right")
+    assert rear.load_model == front.load_model == "free-pivot"
+    for field in ("soil", "rover", "target", "constraints", "weights", "stations", "speed", "solver"):
+        assert getattr(rear, field) == getattr(front, field), field
+    # cable trench: one side kept clean (the left one), 13 mm deep
+    cable = problems["cable-trench"]
+    assert cable.target.kind == "one-side-left" and np.min(cable.target.z_array()) == pytest.approx(-0.013)
+    # depth ramp: the target deepens along the trench from 6 to 12 mm
+    ramp = problems["depth-ramp"]
+    depth = -np.min(ramp.target.z_array(), axis=1)
+    assert ramp.target.kind == "ramp" and np.all(np.diff(depth) >= 0)
+    assert depth[[0, -1]] == pytest.approx([0.006, 0.012])
+    # infeasible: traction enforced on a 25 mm target (the solve's status is in test_regression_specs)
+    bad = problems["infeasible"]
+    assert bad.constraints.enforce_traction and np.min(bad.target.z_array()) == pytest.approx(-0.025)
 
 
 def test_testbed_comment_a_12_mm_pointed_trench_is_out_of_reach_at_15_mm_sinkage():

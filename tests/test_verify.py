@@ -11,8 +11,8 @@ from dynamics.params import DEG
 from dynamics.trench import evaluate_trench
 from dynamics.wheel import evaluate_wheel
 from planner import targets
-from planner.problem import Constraints, Interval, Problem
 from planner.evaluation import evaluate
+from planner.problem import Constraints, Interval, Problem
 from planner.verify import verify
 
 ROVER = presets.rover("k10-mini")
