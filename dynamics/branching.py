@@ -25,6 +25,17 @@ from dataclasses import dataclass
 
 import casadi as ca
 
+from .errors import check_range
+
+#: Allowed sharpness of the smooth variant [-]. Measured on 200 random states of the Table I soil and
+#: wheel (s in [-1, 1), |beta| <= 90 deg, h0 3-45 mm, loads 2-25 N; docs/wheel.md, "Sharpness"): at
+#: 0.1 the blends are 10 mm / 11 deg wide and the smooth model is still within 2.5 % of the exact
+#: sinkage from load and 3 % of its Fz; below it the sinkage is off by 60 % at 0.03 and 100 % at 0.001
+#: (a 1.8 m wide trench), and 1e-6 gives NaN. At 1000 the smooth model equals the exact one to 1e-11
+#: relative; above it nothing changes but the conditioning, and 1e300 gives NaN (x / w overflows).
+SHARPNESS_MIN = 0.1
+SHARPNESS_MAX = 1000.0
+
 
 @dataclass(frozen=True)
 class Ops:
@@ -33,8 +44,9 @@ class Ops:
     Parameters
     ----------
     sharpness : float or None
-        ``None`` for the exact variant. Otherwise a positive number: blends
-        act over ``width / sharpness``.
+        ``None`` for the exact variant. Otherwise a number in
+        [:data:`SHARPNESS_MIN`, :data:`SHARPNESS_MAX`]: blends act over
+        ``width / sharpness``.
     """
 
     sharpness: float | None = None
@@ -45,8 +57,8 @@ class Ops:
 
     @staticmethod
     def smooth(sharpness: float = 1.0) -> "Ops":
-        if not sharpness > 0:
-            raise ValueError(f"sharpness = {sharpness} is out of range: allowed (0, inf)")
+        """The smooth variant; :class:`dynamics.errors.ParameterError` outside the allowed sharpness."""
+        check_range("sharpness", sharpness, SHARPNESS_MIN, SHARPNESS_MAX)
         return Ops(float(sharpness))
 
     @property

@@ -33,7 +33,7 @@ import casadi as ca
 import numpy as np
 
 from .branching import EXACT, Ops
-from .errors import check_range
+from .errors import ParameterError, check_range
 from .params import Soil, Wheel, check_state
 from .polyline import polyline_area, profile_on_grid
 from .trench_flow import ANGLE_WIDTH, LENGTH_WIDTH, deposition, grouser_removal, inward_flow, soil_separation
@@ -231,11 +231,24 @@ def trench_profile(soil: Soil, wheel: Wheel, sinkage: float, slip_ratio: float, 
 
 def sinkage_for_load(soil: Soil, wheel: Wheel, load: float, slip_ratio: float, slip_angle: float, *,
                      ops: Ops = EXACT, model: str = "closed-form") -> float:
-    """Sinkage h0 [m] that carries ``load`` [N] at (s, beta [rad]), from the wheel model (:mod:`dynamics.wheel`)."""
+    """Sinkage h0 [m] that carries ``load`` [N] at (s, beta [rad]), from the wheel model (:mod:`dynamics.wheel`).
+
+    A load that sinks the wheel past the trench model's limit (h0 <= r) is a
+    :class:`dynamics.errors.ParameterError` on ``load`` naming the largest load
+    the wheel carries there (the most Fz over sinkages in (0, r]).
+    """
     from .wheel import evaluate_wheel  # the trench model itself does not need the wheel model
 
     out = evaluate_wheel(soil, wheel, slip_ratio=slip_ratio, slip_angle=slip_angle, load=load, ops=ops, model=model)
-    return float(np.ravel(out["sinkage"])[0])
+    h0 = float(np.ravel(out["sinkage"])[0])
+    if not h0 <= wheel.radius:
+        z = np.linspace(0.02, 1.0, 50) * wheel.radius
+        fz = evaluate_wheel(soil, wheel, slip_ratio=slip_ratio, slip_angle=slip_angle, sinkage=z, ops=ops,
+                            model=model)["Fz"]
+        raise ParameterError("load", float(load), f"(0, {np.nanmax(fz):.3g}] N at slip ratio {slip_ratio:g}, "
+                             f"slip angle {np.degrees(slip_angle):.3g} deg: a heavier load sinks the wheel deeper "
+                             f"than its radius ({wheel.radius * 1e3:g} mm), the trench model's limit", "N")
+    return h0
 
 
 def evaluate_trench(soil: Soil, wheel: Wheel, *, sinkage, slip_ratio, slip_angle, y_grid,

@@ -3,17 +3,39 @@
 Thin by design: every sub-command parses its arguments and calls one library
 function a notebook user could call. Bad input (a value out of range, an
 unknown preset, an invalid spec) prints one line naming the field and the
-allowed range on stderr and exits with status 2, never a traceback.
+allowed range on stderr and exits with status 2, never a traceback. Exit
+statuses (:data:`EXIT_STATUSES`): 0 done, 1 done but not a success
+(infeasible, not verified, target not reached), 2 bad input, 130 / 143
+stopped by SIGINT / SIGTERM (:mod:`planner.interrupts`), 141 the output pipe
+closed (``trenchplan ... | head``).
 """
 
 from __future__ import annotations
 
 import argparse
 import importlib
+import os
+import re
 import sys
 
 from dynamics.errors import InputError
 from planner.commands.common import UsageError
+from planner.interrupts import Interrupted, handle_interrupts
+
+#: Exit status -> meaning (README, "contract").
+EXIT_STATUSES = {
+    0: "done (solve: the schedule is verified on the exact models and reaches its target)",
+    1: "done, not a success: infeasible, not converged, not verified or target not reached (files written)",
+    2: "bad input: one line naming the field and the allowed range; nothing written",
+    130: "stopped by SIGINT (Ctrl-C); no partial output mistakable for a complete one",
+    141: "the output pipe was closed (e.g. `| head`)",
+    143: "stopped by SIGTERM; as for SIGINT",
+}
+
+#: A value starting with '-' that is a number, not an option: -1, -.5, -5e-1, -inf, -nan, and the
+#: comma lists of ``plot --stations``. argparse's own test (-1, -.5) misses the exponent and -inf
+#: forms, so values the program itself writes (result.json, schedule.csv) could not be given back.
+_NEGATIVE_NUMBER = re.compile(r"^-(\d|\.\d|inf|nan)", re.IGNORECASE)
 
 #: sub-command name -> module in planner.commands exposing add_arguments(p) and run(args) -> int
 COMMANDS = {
@@ -25,6 +47,10 @@ COMMANDS = {
 
 
 class _Parser(argparse.ArgumentParser):
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self._negative_number_matcher = _NEGATIVE_NUMBER  # no option of ours looks like a number
+
     def error(self, message: str):  # one line, no usage dump
         raise UsageError(f"{self.prog}: {message}")
 
@@ -41,12 +67,24 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    try:
-        args = build_parser().parse_args(argv)
-        return int(args._run(args) or 0)
-    except InputError as exc:  # parameters, presets, specs, result files, the command line
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+    """Run one command; returns an exit status of :data:`EXIT_STATUSES`."""
+    with handle_interrupts():
+        try:
+            try:
+                args = build_parser().parse_args(argv)
+                return int(args._run(args) or 0)
+            finally:
+                sys.stdout.flush()  # a closed pipe shows here, inside the handlers below
+        except InputError as exc:  # parameters, presets, specs, result files, the command line
+            print(f"error: {exc}", file=sys.stderr)
+            return 2
+        except Interrupted as exc:
+            print(f"trenchplan: {exc}; stopped", file=sys.stderr)
+            return exc.exit_status
+        except BrokenPipeError:
+            # Python would complain again when it flushes stdout at exit
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+            return 141
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -17,8 +17,8 @@ from dataclasses import fields
 from pathlib import Path
 
 from dynamics.errors import InputError
-from planner.io import atomic_write_json, atomic_write_text
-from planner.result import Result, Station
+from planner.io import atomic_write_json, atomic_write_text, check_output_dir, remove_file
+from planner.result import Result, ResultDataError, Station
 
 RESULT_JSON = "result.json"
 SCHEDULE_CSV = "schedule.csv"
@@ -43,13 +43,24 @@ def schedule_csv(result: Result) -> str:
     return buf.getvalue()
 
 
-def write_result(result: Result, out_dir: str | Path) -> dict[str, Path]:
-    """Write ``out_dir/result.json`` and ``out_dir/schedule.csv``; return their paths by name."""
+def write_result(result: Result, out_dir: str | Path, *, plots: bool = False) -> dict[str, Path]:
+    """Write ``out_dir/schedule.csv``, (``plots``) the PNGs, and ``out_dir/result.json`` last; return the paths.
+
+    ``result.json`` marks a complete folder: an older one is removed before
+    anything else is written and the new one is written after everything
+    else, so a folder interrupted mid-way has no result.json (``trenchplan
+    plot`` and a batch rerun then see it as not done) rather than an old one
+    beside new files.
+    """
     out = Path(out_dir)
-    return {
-        RESULT_JSON: atomic_write_json(out / RESULT_JSON, result.to_dict()),
-        SCHEDULE_CSV: atomic_write_text(out / SCHEDULE_CSV, schedule_csv(result)),
-    }
+    remove_file(out / RESULT_JSON)
+    paths = {SCHEDULE_CSV: atomic_write_text(out / SCHEDULE_CSV, schedule_csv(result))}
+    if plots:
+        from planner.plots import write_plots
+
+        paths.update(write_plots(result, out))
+    paths[RESULT_JSON] = atomic_write_json(out / RESULT_JSON, result.to_dict())
+    return {RESULT_JSON: paths.pop(RESULT_JSON), **paths}
 
 
 class ResultFileError(InputError):
@@ -67,8 +78,8 @@ def read_result(path: str | Path) -> Result:
         raise ResultFileError(f"{path}: not a JSON result file ({exc.__class__.__name__})") from None
     try:
         return Result.from_dict(data)
-    except (KeyError, TypeError, ValueError) as exc:
-        raise ResultFileError(f"{path}: not a trenchplan result ({exc.__class__.__name__}: {exc})") from None
+    except ResultDataError as exc:
+        raise ResultFileError(f"{path}: not a trenchplan result: {exc}") from None
 
 
 def summary_line(result: Result) -> str:
@@ -82,20 +93,19 @@ def solve_spec_file(spec_path: str | Path, out_dir: str | Path, *, progress: boo
                     plots: bool = True) -> tuple[Result, dict[str, Path]]:
     """Load a YAML spec, solve it, write result.json, schedule.csv and (``plots``) the PNGs into ``out_dir``.
 
-    The one library call behind ``trenchplan solve``; invalid specs raise
-    :class:`planner.spec.SpecError` before anything is written.
+    The one library call behind ``trenchplan solve``; an output folder that
+    cannot be written (:class:`planner.io.OutputPathError`) and invalid specs
+    (:class:`planner.spec.SpecError`) fail before any work; result.json is
+    written last (:func:`write_result`).
     """
-    from planner.plots import write_plots
     from planner.spec import load_problem
 
+    check_output_dir(out_dir)
     problem = load_problem(spec_path)  # bad input fails here, before the solver is even imported
     from planner.schedule import solve
 
     result = solve(problem, progress=progress)
-    paths = write_result(result, out_dir)
-    if plots:
-        paths.update(write_plots(result, out_dir))
-    return result, paths
+    return result, write_result(result, out_dir, plots=plots)
 
 
 __all__ = ["RESULT_JSON", "SCHEDULE_CSV", "SCHEDULE_COLUMNS", "schedule_csv", "write_result", "read_result",

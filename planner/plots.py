@@ -20,6 +20,7 @@ Lengths are drawn in mm (the K10 mini trenches are a few cm), angles in deg.
 
 from __future__ import annotations
 
+import functools
 import math
 from pathlib import Path
 from typing import Sequence
@@ -31,7 +32,8 @@ matplotlib.use("Agg")  # files only; never a window
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from planner.io import atomic_savefig  # noqa: E402
+from dynamics.errors import check_range  # noqa: E402
+from planner.io import atomic_savefig, check_output_dir  # noqa: E402
 from planner.result import Result  # noqa: E402
 
 FIGURES = ("schedule.png", "sections.png", "traction.png", "trench.png")
@@ -42,7 +44,25 @@ _STATUS_COLOUR = {"success": "tab:green", "infeasible": "tab:red", "not-converge
 
 
 def _title(result: Result, what: str) -> str:
-    return f"{result.name}: {what}  [{result.status}, {result.trenching_wheel} wheel digs]"
+    return drawable(f"{result.name}: {what}  [{result.status}, {result.trenching_wheel} wheel digs]")
+
+
+@functools.lru_cache(maxsize=1)
+def _charmap() -> frozenset[int]:
+    from matplotlib import font_manager
+
+    path = font_manager.findfont(font_manager.FontProperties())
+    return frozenset(font_manager.get_font(path).get_charmap())
+
+
+def drawable(text: str) -> str:
+    """``text`` with each character the plot font lacks replaced by ``?``.
+
+    A spec name is free text; matplotlib would draw an empty box for a missing
+    glyph and print a two-line warning for each, per figure.
+    """
+    have = _charmap()
+    return "".join(c if ord(c) in have or c in "\n\t" else "?" for c in text)
 
 
 def _speed(result: Result) -> float | None:
@@ -261,8 +281,16 @@ def plot_trench(result: Result, stations: Sequence[int] | None = None):
 
 
 def write_plots(result: Result, out_dir: str | Path, stations: Sequence[int] | None = None) -> dict[str, Path]:
-    """Draw every figure of :data:`FIGURES` into ``out_dir``; return the paths by file name."""
-    out = Path(out_dir)
+    """Draw every figure of :data:`FIGURES` into ``out_dir``; return the paths by file name.
+
+    ``stations`` are indices in [-n, n - 1] of the result's n stations (negative: from the end), else
+    :class:`dynamics.errors.ParameterError`; the output folder is checked
+    (:func:`planner.io.check_output_dir`) before anything is drawn.
+    """
+    out = check_output_dir(out_dir)
+    n = len(result.stations)
+    for i in (stations or ()) if n else ():
+        check_range("stations", i, -n, n - 1)
     makers = {"schedule.png": plot_schedule, "sections.png": lambda r: plot_sections(r, stations),
               "traction.png": plot_traction, "trench.png": lambda r: plot_trench(r, stations)}
     paths = {}

@@ -11,11 +11,17 @@ Units: SI (m, N, N m, s); slip angles in the station rows are degrees
 
 from __future__ import annotations
 
+import functools
 import math
+import re
 from dataclasses import asdict, dataclass, field, fields
 from typing import Any
 
+from typing_extensions import TypedDict  # pydantic needs it on Python < 3.12
+
 import numpy as np
+
+from dynamics.errors import InputError
 
 STATUSES = ("success", "infeasible", "not-converged", "verification-failed")
 
@@ -118,6 +124,40 @@ class Profiles:
     achieved: list[list[float]]
 
 
+class _IntervalView(TypedDict, total=False):
+    lo: float | None
+    hi: float | None
+
+
+class _ConstraintsView(TypedDict, total=False):
+    traction_margin: float | None
+    enforce_traction: bool
+    slip_ratio_t: _IntervalView
+    slip_angle_t: _IntervalView
+    slip_ratio_d: _IntervalView
+    rate_slip_ratio_t: float | None
+    rate_slip_angle_t: float | None
+    rate_slip_ratio_d: float | None
+    max_sinkage: float | None
+    max_torque: float | None
+
+
+class _TargetView(TypedDict, total=False):
+    weight: list[float | None]
+
+
+class ProblemView(TypedDict, total=False):
+    """The keys of :meth:`planner.problem.Problem.to_dict` a result's readers use, with their types.
+
+    ``Result.problem`` is the whole dict; when read back (:meth:`Result.from_dict`)
+    these keys are type-checked and the others kept as they are.
+    """
+
+    speed: float | None
+    target: _TargetView
+    constraints: _ConstraintsView
+
+
 @dataclass
 class Result:
     """Outcome of :func:`planner.schedule.solve` (see module doc)."""
@@ -133,7 +173,7 @@ class Result:
     trenching_wheel: str
     stations: list[Station]
     profiles: Profiles
-    problem: dict | None = None
+    problem: ProblemView | None = None
     warm_start: WarmStart | None = None
 
     def __post_init__(self) -> None:
@@ -172,23 +212,75 @@ class Result:
 
     @classmethod
     def from_dict(cls, d: dict) -> "Result":
-        """Inverse of :meth:`to_dict` (None in numeric station fields reads back as NaN)."""
-        ws = d.get("warm_start")
-        return cls(
-            name=d["name"],
-            status=d["status"],
-            message=d["message"],
-            solver=SolverStats(**_numbers(d["solver"], SolverStats)),
-            verification=Verification(**_numbers(d["verification"], Verification)),
-            soil=d["soil"],
-            wheel=d["wheel"],
-            rover=d["rover"],
-            trenching_wheel=d["trenching_wheel"],
-            stations=[Station(**_numbers(s, Station)) for s in d["stations"]],
-            profiles=Profiles(**d["profiles"]),
-            problem=d.get("problem"),
-            warm_start=WarmStart.from_dict(ws) if ws else None,
-        )
+        """Inverse of :meth:`to_dict` (None in numeric fields reads back as NaN).
+
+        Validated against the dataclasses' own field types (pydantic), and the
+        profiles against the stations: a malformed dict raises
+        :class:`ResultDataError` naming the first bad field, before anything
+        would be drawn from it.
+        """
+        from pydantic import ValidationError
+
+        try:
+            r = _adapter().validate_python(_nan_for_null(d))
+            if isinstance(d, dict) and isinstance(d.get("problem"), dict):
+                r.problem = d["problem"]  # checked above; all of it kept
+        except ValidationError as exc:
+            err = exc.errors()[0]
+            where = "".join(f"[{p}]" if isinstance(p, int) else f".{p}" for p in err["loc"]).lstrip(".")
+            msg = re.sub(r" or an instance of \w+|^value error, ", "", err["msg"].lower())
+            raise ResultDataError(f"{where or '<top level>'}: {msg}") from None
+        except ValueError as exc:  # __post_init__ (status)
+            raise ResultDataError(str(exc)) from None
+        r._check_profiles()
+        return r
+
+    def _check_profiles(self) -> None:
+        n, ny = len(self.stations), len(self.profiles.y)
+        for key in ("target", "achieved"):
+            rows = getattr(self.profiles, key)
+            if n and len(rows) != n:
+                raise ResultDataError(f"profiles.{key}: {len(rows)} rows for {n} stations")
+            for i, row in enumerate(rows):
+                if len(row) != ny:
+                    raise ResultDataError(f"profiles.{key}[{i}]: {len(row)} heights for {ny} lateral points y")
+
+
+class ResultDataError(InputError):
+    """A result dict (e.g. a read result.json) that is not a :class:`Result`."""
+
+
+@functools.lru_cache(maxsize=1)
+def _adapter():
+    from pydantic import TypeAdapter
+
+    return TypeAdapter(Result)
+
+
+def _nan_for_null(obj):
+    """None -> NaN in the float fields, lists of floats and the problem dict's (to_dict wrote inf / NaN as None).
+
+    Only where the structure is as written; anything else is left for the
+    validator to reject.
+    """
+    if not isinstance(obj, dict):
+        return obj
+    d = dict(obj)
+    for key, cls in (("solver", SolverStats), ("verification", Verification)):
+        if isinstance(d.get(key), dict):
+            d[key] = _numbers(d[key], cls)
+    if isinstance(d.get("verification"), dict) and isinstance(d["verification"].get("groups"), dict):
+        d["verification"]["groups"] = {k: math.nan if v is None else v for k, v in d["verification"]["groups"].items()}
+    if isinstance(d.get("stations"), list):
+        d["stations"] = [_numbers(s, Station) if isinstance(s, dict) else s for s in d["stations"]]
+    if isinstance(d.get("profiles"), dict):
+        p = dict(d["profiles"])
+        for key in ("target", "achieved"):
+            if isinstance(p.get(key), list):
+                p[key] = [[math.nan if v is None else v for v in row] if isinstance(row, list) else row
+                          for row in p[key]]
+        d["profiles"] = p
+    return d
 
 
 def _numbers(d: dict, cls) -> dict:
@@ -214,5 +306,5 @@ def _jsonable(obj):
     return obj
 
 
-__all__ = ["STATUSES", "CONSTRAINT_GROUPS", "WarmStart", "SolverStats", "Verification", "Station",
+__all__ = ["STATUSES", "CONSTRAINT_GROUPS", "ResultDataError", "WarmStart", "SolverStats", "Verification", "Station",
            "Profiles", "Result"]

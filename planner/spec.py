@@ -31,6 +31,7 @@ from pydantic import (AfterValidator, BaseModel, BeforeValidator, ConfigDict, Di
 from pydantic_core import PydanticCustomError
 
 from dynamics import presets
+from dynamics.branching import SHARPNESS_MAX, SHARPNESS_MIN
 from dynamics.errors import InputError, ParameterError
 from dynamics.params import DEG, Rover, Soil, Wheel
 from dynamics.rover import WheelPosition
@@ -219,11 +220,15 @@ def _preset(path: str, getter, name: str):
 
 # ---------------------------------------------------------------- trench, target
 
+#: Most stations a trench may have, however they are given (a count, or a spacing) [-].
+MAX_STATIONS = 5000
+
+
 class TrenchSpec(_Model):
     """Along-track layout: ``length`` [m], ``stations`` (count) or ``spacing`` [m], ``speed`` [m/s]."""
 
     length: Length
-    stations: _ranged_int(2, 5000) | None = None
+    stations: _ranged_int(2, MAX_STATIONS) | None = None
     spacing: Positive | None = None
     speed: _ranged(0.0, 10.0, lo_open=True, unit="m/s")
     start: _ranged(-1e3, 1e3, unit="m") = 0.0
@@ -234,7 +239,19 @@ class TrenchSpec(_Model):
             raise PydanticCustomError("layout", "give exactly one of stations (a count) or spacing [m]")
         if self.spacing is not None and self.spacing > self.length:
             raise PydanticCustomError("layout", "spacing must not exceed length")
+        if self.spacing is not None and self.n_stations() > MAX_STATIONS:  # before any array is made
+            least = self.length / (MAX_STATIONS - 1)
+            raise PydanticCustomError("layout", f"spacing {self.spacing:g} m gives {self.n_stations():g} stations "
+                                                f"over {self.length:g} m: allowed at most {MAX_STATIONS} "
+                                                f"(a spacing above {least:.3g} m)")
         return self
+
+    def n_stations(self) -> int:
+        """Number of stations of :meth:`positions`, without making them."""
+        if self.stations is not None:
+            return self.stations
+        n = int(math.floor(self.length / self.spacing + 1e-9))
+        return n + 1 + (n * self.spacing < self.length - 1e-9)  # + the trench's end
 
     def positions(self) -> np.ndarray:
         """Station positions x [m], first at ``start``, last at ``start + length``."""
@@ -445,7 +462,7 @@ class SolverSpec(_Model):
     """Numerical options, see :class:`planner.problem.SolverOptions`."""
 
     model: Literal["closed-form", "reference"] = _SO.model
-    sharpness: Positive = _SO.sharpness
+    sharpness: _ranged(SHARPNESS_MIN, SHARPNESS_MAX) = _SO.sharpness
     max_iter: _ranged_int(1, 100000) = _SO.max_iter
     tol: _ranged(0.0, 1.0, lo_open=True, hi_open=True) = _SO.tol
     multistart: _ranged_int(1, 1000) = _SO.multistart

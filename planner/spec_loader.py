@@ -27,6 +27,9 @@ def _mapping_without_duplicates(loader: _Loader, node: yaml.MappingNode, deep: b
     """A YAML mapping; a key given twice is an error (PyYAML would silently keep the last)."""
     seen = set()
     for key_node, _ in node.value:
+        if not isinstance(key_node, yaml.ScalarNode):  # `? [a, b]` or `{a: 1}: 2`: unhashable in Python
+            raise yaml.constructor.ConstructorError(None, None, "a key must be a plain name, not a list or mapping",
+                                                    key_node.start_mark)
         key = loader.construct_object(key_node, deep=deep)
         if key in seen:
             raise yaml.constructor.ConstructorError(None, None, f"duplicate key '{key}'", key_node.start_mark)
@@ -174,6 +177,8 @@ def load_spec_text(text: str, source: str = "<spec>") -> Spec:
         where = f" line {mark.line + 1}" if mark is not None else ""
         problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
         raise SpecError(f"{source}:{where} invalid YAML: {problem}") from None
+    except RecursionError:
+        raise SpecError(f"{source}: invalid YAML: nested too deeply") from None
     return parse_spec(data, source, _leading_comment(text))
 
 

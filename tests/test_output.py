@@ -132,3 +132,33 @@ def test_a_result_without_stations_draws_nothing(tmp_path):
     paths = write_result(r, tmp_path)
     assert schedule_csv(r).strip() == ",".join(SCHEDULE_COLUMNS)
     assert read_result(paths["result.json"]).stations == []
+
+
+def test_result_json_is_written_last_and_a_stale_one_removed_first(tmp_path, result, monkeypatch):
+    """An interrupt while the figures are drawn leaves no result.json (old or new) and no temporary file."""
+    import planner.io
+    import planner.plots
+    from planner.interrupts import Interrupted
+
+    write_result(result, tmp_path)  # an earlier complete run
+    real = planner.plots.atomic_savefig
+
+    def second_figure_interrupted(fig, path, **kw):
+        if path.name == FIGURES[0]:
+            return real(fig, path, **kw)
+
+        def half_written(f):  # as if SIGTERM arrived while savefig was writing
+            f.write(b"half a PNG")
+            raise Interrupted(15)
+
+        return planner.io.atomic_write(path, half_written, mode="wb")
+
+    monkeypatch.setattr(planner.plots, "atomic_savefig", second_figure_interrupted)
+    with pytest.raises(Interrupted):
+        write_result(result, tmp_path, plots=True)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["schedule.csv", FIGURES[0]]
+    monkeypatch.setattr(planner.plots, "atomic_savefig", real)
+    paths = write_result(result, tmp_path, plots=True)
+    assert list(paths)[0] == "result.json" and set(FIGURES) <= set(paths)
+    newest = max(tmp_path.iterdir(), key=lambda p: p.stat().st_mtime_ns)
+    assert newest.name == "result.json"

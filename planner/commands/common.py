@@ -3,9 +3,9 @@
 from __future__ import annotations
 
 import argparse
-import math
 
-from dynamics.errors import InputError
+from dynamics.branching import SHARPNESS_MAX, SHARPNESS_MIN
+from dynamics.errors import InputError, check_range
 
 
 class UsageError(InputError):
@@ -25,7 +25,8 @@ def add_wheel_state_arguments(p: argparse.ArgumentParser, *, slip_angle_required
                    help="slip angle beta [deg] in [-90, 90], > 0 wheel turned right of travel"
                    + ("" if slip_angle_required else " (default 0)"))
     p.add_argument("--smooth", action="store_true", help="smooth (C2) variant instead of the exact one")
-    p.add_argument("--sharpness", type=float, metavar="K", help="sharpness of the smooth variant (default 1)")
+    p.add_argument("--sharpness", type=float, metavar="K",
+                   help=f"sharpness of the smooth variant in [{SHARPNESS_MIN:g}, {SHARPNESS_MAX:g}] (default 1)")
 
 
 def ops_from_args(args: argparse.Namespace, command: str):
@@ -37,6 +38,5 @@ def ops_from_args(args: argparse.Namespace, command: str):
     if not args.smooth:
         return EXACT
     k = 1.0 if args.sharpness is None else args.sharpness
-    if not (k > 0 and math.isfinite(k)):
-        raise UsageError(f"trenchplan {command}: --sharpness = {k:g} is out of range: allowed (0, inf)")
+    check_range("--sharpness", k, SHARPNESS_MIN, SHARPNESS_MAX)  # named as the user typed it
     return Ops.smooth(k)

@@ -28,7 +28,7 @@ def run(args: argparse.Namespace) -> int:
 
     stations = _indices(args.stations) if args.stations else None
     result = read_result(args.result)
-    out = Path(args.out) if args.out else Path(args.result).parent
+    out = args.out if args.out is not None else Path(args.result).parent  # "" is refused, not "."
     paths = write_plots(result, out, stations=stations)
     if not paths:
         print(f"{args.result}: no stations to plot ({result.status}: {result.message})")

@@ -11,12 +11,16 @@ import argparse
 import json
 
 from planner.commands.common import add_wheel_state_arguments, ops_from_args
+from planner.io import check_output_file
+
+#: File types ``--out`` may have (matplotlib writes them; the suffix picks the format).
+FIGURE_SUFFIXES = (".png", ".pdf", ".svg")
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     add_wheel_state_arguments(p, slip_angle_required=True)
     p.add_argument("--json", action="store_true", help="print the profile as JSON (SI)")
-    p.add_argument("--out", metavar="FILE.png", help="draw the cross-section to this PNG")
+    p.add_argument("--out", metavar="FILE.png", help="draw the cross-section to this PNG (or .pdf, .svg)")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -24,6 +28,8 @@ def run(args: argparse.Namespace) -> int:
     from dynamics.presets import soil, wheel
     from dynamics.trench import sinkage_for_load, trench_profile
 
+    if args.out is not None:  # before any work
+        check_output_file(args.out, "--out", FIGURE_SUFFIXES)
     s, w = soil(args.soil), wheel(args.wheel)
     ops = ops_from_args(args, "profile")
     beta = args.slip_angle_deg * DEG
@@ -31,7 +37,7 @@ def run(args: argparse.Namespace) -> int:
     if h0 is None:
         h0 = sinkage_for_load(s, w, args.load, args.slip, beta, ops=ops)
     prof = trench_profile(s, w, h0, args.slip, beta, ops=ops)
-    if args.out:
+    if args.out is not None:
         from planner.section_plot import save_cross_section
 
         save_cross_section(args.out, prof, w, h0, beta)
