@@ -90,19 +90,23 @@ def summary_line(result: Result) -> str:
 
 
 def solve_spec_file(spec_path: str | Path, out_dir: str | Path, *, progress: bool = False,
-                    plots: bool = True) -> tuple[Result, dict[str, Path]]:
+                    plots: bool = True, solve=None) -> tuple[Result, dict[str, Path]]:
     """Load a YAML spec, solve it, write result.json, schedule.csv and (``plots``) the PNGs into ``out_dir``.
 
-    The one library call behind ``trenchplan solve``; an output folder that
-    cannot be written (:class:`planner.io.OutputPathError`) and invalid specs
+    The one library call behind ``trenchplan solve`` and each problem of
+    ``trenchplan batch``; an output folder that cannot be written
+    (:class:`planner.io.OutputPathError`) and invalid specs
     (:class:`planner.spec.SpecError`) fail before any work; result.json is
-    written last (:func:`write_result`).
+    written last (:func:`write_result`). ``solve(problem, progress=...) -> Result``
+    replaces :func:`planner.schedule.solve` (the batch passes one that keeps a
+    built :class:`planner.schedule.ScheduleSolver` per structure).
     """
     from planner.spec import load_problem
 
     check_output_dir(out_dir)
     problem = load_problem(spec_path)  # bad input fails here, before the solver is even imported
-    from planner.schedule import solve
+    if solve is None:
+        from planner.schedule import solve
 
     result = solve(problem, progress=progress)
     return result, write_result(result, out_dir, plots=plots)

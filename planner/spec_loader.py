@@ -168,10 +168,10 @@ def parse_spec(data: Any, source: str = "<spec>", comment: str = "") -> Spec:
     return spec
 
 
-def load_spec_text(text: str, source: str = "<spec>") -> Spec:
-    """Parse and validate YAML text."""
+def read_yaml_text(text: str, source: str = "<spec>") -> Any:
+    """Plain data of YAML text (YAML 1.2 floats, duplicate keys rejected); a one-line :class:`SpecError` if invalid."""
     try:
-        data = yaml.load(text, Loader=_Loader)
+        return yaml.load(text, Loader=_Loader)
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" line {mark.line + 1}" if mark is not None else ""
@@ -179,19 +179,31 @@ def load_spec_text(text: str, source: str = "<spec>") -> Spec:
         raise SpecError(f"{source}:{where} invalid YAML: {problem}") from None
     except RecursionError:
         raise SpecError(f"{source}: invalid YAML: nested too deeply") from None
-    return parse_spec(data, source, _leading_comment(text))
 
 
-def load_spec(path: str | Path) -> Spec:
-    """Read and validate a YAML spec file; every failure is a one-line :class:`SpecError`."""
-    p = Path(path)
+def read_spec_text(path: str | Path) -> str:
+    """The text of a spec file; a one-line :class:`SpecError` if it cannot be read."""
     try:
-        text = p.read_text()
+        return Path(path).read_text()
     except FileNotFoundError:
         raise SpecError(f"{path}: no such spec file") from None
     except (IsADirectoryError, PermissionError, UnicodeDecodeError) as exc:
         raise SpecError(f"{path}: cannot read spec: {exc.__class__.__name__}") from None
-    return load_spec_text(text, str(path))
+
+
+def read_yaml_file(path: str | Path) -> Any:
+    """Plain data of a YAML file (see :func:`read_yaml_text`): sweep files and spec files alike."""
+    return read_yaml_text(read_spec_text(path), str(path))
+
+
+def load_spec_text(text: str, source: str = "<spec>") -> Spec:
+    """Parse and validate YAML text."""
+    return parse_spec(read_yaml_text(text, source), source, _leading_comment(text))
+
+
+def load_spec(path: str | Path) -> Spec:
+    """Read and validate a YAML spec file; every failure is a one-line :class:`SpecError`."""
+    return load_spec_text(read_spec_text(path), str(path))
 
 
 def load_problem(path: str | Path) -> Problem:
@@ -199,4 +211,5 @@ def load_problem(path: str | Path) -> Problem:
     return load_spec(path).to_problem()
 
 
-__all__ = ["load_spec", "load_spec_text", "parse_spec", "load_problem"]
+__all__ = ["load_spec", "load_spec_text", "parse_spec", "load_problem", "read_yaml_text", "read_spec_text",
+           "read_yaml_file"]

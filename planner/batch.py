@@ -1,0 +1,644 @@
+"""Batch solving: many specs and sweeps on a local process pool, or on Dask distributed.
+
+``run_batch(inputs, out_dir)`` solves every spec named by ``inputs`` (spec files,
+folders of ``*.yaml`` specs, sweep files -- :mod:`planner.sweep`) and writes, per
+problem, ``DIR/<name>/`` with what ``trenchplan solve`` writes (result.json,
+schedule.csv, PNGs with ``plots``) plus ``batch.json``, the problem's summary
+row, written last: it marks the problem done. A sweep point's expanded spec is
+kept as ``DIR/<name>/spec.yaml``. At the end: ``DIR/summary.csv`` and the summary
+PNGs (:mod:`planner.batch_plots`).
+
+Each problem is one call of :func:`solve_job` in a worker. It is a thin layer
+over :func:`planner.output.solve_spec_file` (the same call as ``trenchplan solve``,
+so every kind of spec that command takes is dispatched there, in one place)
+with a ``solve`` that keeps one built :class:`planner.schedule.ScheduleSolver`
+per structure key in the worker process (:func:`cached_solve`). Only plain
+strings cross the process boundary (the spec's path and the output folder), so
+the pool is safe under ``spawn``: every worker builds its own CasADi objects.
+The problems are dealt to one lane per worker by structure (:class:`Lanes`), so
+a structure is built by one worker, not by every worker.
+
+Backends
+--------
+* local (default): one spawned :mod:`pebble` worker process per lane,
+  ``OMP_NUM_THREADS=1`` in the workers; a problem over ``timeout`` is stopped by
+  ending its worker process (a running IPOPT call cannot be interrupted
+  otherwise) and a fresh one takes the lane's next problem.
+* Dask: ``scheduler="tcp://host:port"`` (an existing cluster; the spec files and
+  ``DIR`` must be at the same paths on the workers, a shared file system) or
+  ``dask_local=True`` (a ``LocalCluster`` of processes on loopback for the run).
+  One lane per worker thread, one problem in flight per lane (sent to the
+  lane's worker), so a problem's time counts from its start; one over
+  ``timeout`` is recorded and cancelled, and on the run's own LocalCluster its
+  worker is restarted (on a shared cluster it is left to finish).
+
+Failures: a spec that does not validate, a solver exception, a dead worker or a
+timeout is recorded (status ``error`` / ``timeout`` with the one-line reason)
+and the others go on. A rerun skips problems whose ``batch.json`` says they
+finished (any solver status) for the same spec text; ``force`` redoes them;
+``error`` and ``timeout`` problems are always tried again.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures
+import contextlib
+import csv
+import hashlib
+import io
+import json
+import math
+import os
+import sys
+import threading
+import time
+import traceback
+from collections import OrderedDict, deque
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable, Iterable
+
+from dynamics.errors import InputError
+from planner.io import atomic_write_json, atomic_write_text
+from planner.spec import SpecError
+
+#: Per-problem record written last into DIR/<name>/ (the "done" marker).
+RECORD = "batch.json"
+SUMMARY_CSV = "summary.csv"
+#: Built solvers kept per worker thread (least recently used dropped first).
+MAX_CACHED_SOLVERS = 32
+#: Statuses of a problem that ran to an answer (a rerun skips them).
+FINISHED = ("success", "infeasible", "not-converged", "verification-failed")
+#: Summary columns before the sweep's grid values (units in the names).
+COLUMNS = ("name", "status", "objective", "depth_error_mm", "min_traction_margin_N", "iterations",
+           "wall_time_s", "solve_time_s", "target_depth_mm", "achieved_depth_mm", "solver_built", "message")
+
+
+class BatchError(InputError):
+    """Bad batch input (no spec found, a missing path, Dask not installed): one line, exit status 2."""
+
+
+@dataclass(frozen=True)
+class Job:
+    """One problem of a batch: plain strings only, so it pickles for any worker.
+
+    ``spec`` is the spec file solved, ``out`` its output folder, ``sha`` the SHA-1
+    of the spec text (a rerun redoes a problem whose spec changed), ``values``
+    the sweep grid values, ``group`` the structure tag used for ordering,
+    ``error`` a reason it cannot run at all (an unreadable sweep file).
+    """
+
+    name: str
+    spec: str
+    out: str
+    sha: str = ""
+    values: dict = field(default_factory=dict)
+    sweep: str = ""
+    group: str = ""
+    error: str = ""
+
+
+# ---------------------------------------------------------------- collecting the problems
+
+def collect(inputs: Iterable[str | Path], out_dir: str | Path) -> list[Job]:
+    """The problems named by ``inputs``; sweep points are written to ``DIR/<name>/spec.yaml``.
+
+    A folder contributes its ``*.yaml`` / ``*.yml`` files (sorted, not
+    recursive). A missing path raises :class:`BatchError`; a file that is not a
+    valid spec becomes a job that fails with the spec's one-line error.
+    """
+    from planner.spec_loader import read_spec_text, read_yaml_text
+    from planner.sweep import dump_point, expand_sweep, is_sweep
+
+    out = Path(out_dir)
+    files: list[Path] = []
+    for item in inputs:
+        p = Path(item)
+        if p.is_dir():
+            found = sorted([*p.glob("*.yaml"), *p.glob("*.yml")])
+            if not found:
+                raise BatchError(f"trenchplan batch: {item}: no *.yaml spec in this folder")
+            files += found
+        elif p.is_file():
+            files.append(p)
+        else:
+            raise BatchError(f"trenchplan batch: {item}: no such spec file or folder")
+    jobs: list[Job] = []
+    used: set[str] = set()
+
+    def unique(name: str) -> str:
+        base, i = name, 2
+        while name in used:
+            name, i = f"{base}-{i}", i + 1
+        used.add(name)
+        return name
+
+    for f in files:
+        try:
+            text = read_spec_text(f)
+            data = read_yaml_text(text, str(f))
+        except SpecError as exc:
+            name = unique(f.stem)
+            jobs.append(Job(name, str(f), str(out / name), error=str(exc)))
+            continue
+        if not is_sweep(data):
+            name = unique(f.stem)
+            jobs.append(Job(name, str(f), str(out / name), _sha(text), group=_group(f)))
+            continue
+        try:
+            sweep = expand_sweep(data, str(f))
+        except SpecError as exc:
+            name = unique(f.stem)
+            jobs.append(Job(name, str(f), str(out / name), error=str(exc)))
+            continue
+        for point in sweep.points:
+            name = unique(point.name)
+            text = dump_point(point, sweep)
+            spec_path = out / name / "spec.yaml"
+            if not (spec_path.is_file() and spec_path.read_text() == text):
+                atomic_write_text(spec_path, text)
+            jobs.append(Job(name, str(spec_path), str(out / name), _sha(text), dict(point.values),
+                            sweep.name, _group(spec_path)))
+    return jobs
+
+
+def _sha(text: str) -> str:
+    return hashlib.sha1(text.encode()).hexdigest()
+
+
+def _group(path: Path) -> str:
+    """The structure tag of a single-pass spec ('' if it does not load: it fails in its worker)."""
+    try:
+        from planner.schedule import structure_key
+        from planner.spec import load_problem
+
+        return structure_key(load_problem(path)).tag
+    except Exception:  # noqa: BLE001 - any spec the planner cannot read alone is ordered last
+        return ""
+
+
+# ---------------------------------------------------------------- the worker side
+
+_local = threading.local()
+
+
+def _cache() -> tuple[OrderedDict, dict]:
+    if not hasattr(_local, "solvers"):
+        _local.solvers, _local.warm = OrderedDict(), {}
+    return _local.solvers, _local.warm
+
+
+def cached_solve(problem, progress: bool = False, *, warm_start: bool = False):
+    """Solve ``problem`` with this thread's built solver of its structure (built on first use).
+
+    With ``warm_start`` the last successful solution of the same structure in
+    this worker starts the solve (:class:`planner.schedule.ScheduleSolver` falls
+    back to its multi-start if that run fails). Sets ``_local.built`` for the record.
+    """
+    from planner.schedule import ScheduleSolver, structure_key
+
+    solvers, warm = _cache()
+    key = structure_key(problem)
+    solver = solvers.get(key)
+    _local.built = solver is None
+    if solver is None:
+        solver = solvers[key] = ScheduleSolver(problem)
+        while len(solvers) > MAX_CACHED_SOLVERS:
+            old, _ = solvers.popitem(last=False)
+            warm.pop(old, None)
+    solvers.move_to_end(key)
+    result = solver.solve(problem, warm_start=warm.get(key) if warm_start else None, progress=progress)
+    if result.success and result.warm_start is not None:
+        warm[key] = result.warm_start
+    return result
+
+
+def solve_job(job: Job, plots: bool = False, warm_start: bool = False) -> dict:
+    """Solve one problem in this process, write its files and its record; return the record.
+
+    Never raises for a problem's own failure: it is recorded as ``error`` with one line.
+    """
+    os.environ["OMP_NUM_THREADS"] = "1"  # for libraries loaded from here on (spawned workers inherit it)
+    from planner.output import solve_spec_file
+
+    t0, started = time.perf_counter(), time.time()
+    _local.built = False
+    if job.error:
+        rec = failure_record(job, "error", job.error)
+    else:
+        try:
+            result, _paths = solve_spec_file(
+                job.spec, job.out, plots=plots,
+                solve=lambda problem, progress=False: cached_solve(problem, progress, warm_start=warm_start))
+            rec = result_record(job, result)
+        except Exception as exc:  # noqa: BLE001 - one problem's failure must not stop the batch
+            rec = failure_record(job, "error", _one_line(exc))
+    rec["wall_time_s"] = time.perf_counter() - t0
+    rec["started_at"], rec["finished_at"] = started, time.time()  # unix time [s], for the benchmark's gaps
+    rec["solver_built"] = bool(getattr(_local, "built", False))
+    rec["worker"] = f"{os.uname().nodename}:{os.getpid()}"
+    return _write(rec, job)
+
+
+def _one_line(exc: BaseException) -> str:
+    if isinstance(exc, InputError):
+        return str(exc).splitlines()[0] if str(exc) else exc.__class__.__name__
+    tb = traceback.extract_tb(exc.__traceback__)
+    where = f" (at {Path(tb[-1].filename).name}:{tb[-1].lineno})" if tb else ""
+    text = str(exc).splitlines()[0] if str(exc) else ""
+    return f"{exc.__class__.__name__}: {text}{where}"
+
+
+def _base_record(job: Job) -> dict:
+    return {"name": job.name, "spec": job.spec, "sha": job.sha, "sweep": job.sweep, "values": dict(job.values)}
+
+
+def failure_record(job: Job, status: str, message: str) -> dict:
+    """The record of a problem that gave no answer (``error`` or ``timeout``)."""
+    nan = math.nan
+    return {**_base_record(job), "status": status, "message": message, "objective": nan, "depth_error_mm": nan,
+            "min_traction_margin_N": nan, "iterations": None, "wall_time_s": nan, "solve_time_s": nan,
+            "target_depth_mm": nan, "achieved_depth_mm": nan, "solver_built": False}
+
+
+def result_record(job: Job, result) -> dict:
+    """The summary row of a solved problem (exact-model numbers of the result).
+
+    depth error: largest |achieved - target| depth over the stations [mm] (target
+    depth = deepest point of the station's target profile); min traction margin:
+    smallest net traction minus the required margin [N]; target / achieved depth:
+    means over the stations [mm].
+    """
+    depths = [s.depth for s in result.stations]
+    targets = [max(-min(z), 0.0) for z in result.profiles.target] if result.profiles.target else []
+    pairs = [(a, t) for a, t in zip(depths, targets) if math.isfinite(a)]
+    margins = [s.traction_margin for s in result.stations if math.isfinite(s.traction_margin)]
+    mm = 1e3
+    return {**_base_record(job), "status": result.status, "message": result.message,
+            "objective": result.solver.objective,
+            "depth_error_mm": max(abs(a - t) for a, t in pairs) * mm if pairs else math.nan,
+            "min_traction_margin_N": min(margins) if margins else math.nan,
+            "iterations": result.solver.iterations, "wall_time_s": math.nan,
+            "solve_time_s": result.solver.wall_time,
+            "target_depth_mm": sum(targets) / len(targets) * mm if targets else math.nan,
+            "achieved_depth_mm": sum(a for a, _ in pairs) / len(pairs) * mm if pairs else math.nan,
+            "solver_built": False}
+
+
+# ---------------------------------------------------------------- backends
+
+@contextlib.contextmanager
+def _single_threaded_children():
+    """OMP_NUM_THREADS=1 in the environment the worker processes inherit (restored afterwards)."""
+    old = os.environ.get("OMP_NUM_THREADS")
+    os.environ["OMP_NUM_THREADS"] = "1"
+    try:
+        yield
+    finally:
+        if old is None:
+            os.environ.pop("OMP_NUM_THREADS", None)
+        else:
+            os.environ["OMP_NUM_THREADS"] = old
+
+
+def _timeout_message(timeout: float) -> str:
+    return f"stopped after the per-problem timeout of {timeout:g} s"
+
+
+class Lanes:
+    """One queue of problems per worker, grouped by structure, with work stealing.
+
+    The structure groups are dealt to the lanes (largest first, onto the lane
+    with the fewest problems), so each structure is built by one worker rather
+    than by all of them; a worker whose lane runs dry takes the last problem of
+    the longest lane. Jobs without a group (specs that do not load) are dealt
+    one by one. Input order is kept within a group.
+    """
+
+    def __init__(self, jobs: list[Job], lanes: int):
+        groups: dict[str, list[Job]] = {}
+        for j in jobs:
+            groups.setdefault(j.group or f"\0{j.name}", []).append(j)
+        self.queues: list[deque[Job]] = [deque() for _ in range(max(lanes, 1))]
+        for g in sorted(groups.values(), key=len, reverse=True):
+            min(self.queues, key=len).extend(g)
+
+    def next(self, lane: int) -> Job | None:
+        if self.queues[lane]:
+            return self.queues[lane].popleft()
+        longest = max(self.queues, key=len)
+        return longest.pop() if longest else None
+
+    def __len__(self) -> int:
+        return sum(map(len, self.queues))
+
+
+def run_local(jobs: list[Job], done: Callable[[dict], None], *, workers: int, timeout: float | None,
+              plots: bool, warm_start: bool, max_tasks: int = 0) -> None:
+    """Run ``jobs`` on ``workers`` spawned worker processes, one :class:`Lanes` lane each; ``done(record)`` as each ends.
+
+    Each worker is a one-process :class:`pebble.ProcessPool` (it ends the process
+    of a problem over ``timeout`` and starts a new one). ``max_tasks`` > 0
+    replaces a worker after that many problems (1 = a fresh process per problem,
+    the benchmark's "no reuse" baseline).
+    """
+    import multiprocessing
+
+    from pebble import ProcessExpired, ProcessPool
+
+    ctx = multiprocessing.get_context("spawn")
+    with _single_threaded_children():
+        pools = [ProcessPool(max_workers=1, max_tasks=max_tasks, context=ctx) for _ in range(workers)]
+    lanes = Lanes(jobs, workers)
+    active: dict = {}  # future -> (lane, job)
+
+    def submit(lane: int) -> None:
+        job = lanes.next(lane)
+        if job is not None:
+            with _single_threaded_children():  # a replaced worker process inherits it too
+                fut = pools[lane].schedule(solve_job, args=(job, plots, warm_start), timeout=timeout)
+            active[fut] = (lane, job)
+
+    try:
+        for lane in range(workers):
+            submit(lane)
+        while active:
+            finished, _ = concurrent.futures.wait(list(active), return_when=concurrent.futures.FIRST_COMPLETED)
+            for fut in finished:
+                lane, job = active.pop(fut)
+                try:
+                    rec = fut.result()
+                except concurrent.futures.TimeoutError:
+                    rec = _write(failure_record(job, "timeout", _timeout_message(timeout)), job)
+                except ProcessExpired as exc:
+                    rec = _write(failure_record(job, "error", f"worker process died (exit code {exc.exitcode})"), job)
+                except Exception as exc:  # noqa: BLE001 - e.g. a job that cannot be sent to the worker
+                    rec = _write(failure_record(job, "error", _one_line(exc)), job)
+                done(rec)
+                submit(lane)
+        for pool in pools:
+            pool.close()
+    except BaseException:
+        for pool in pools:
+            pool.stop()
+        raise
+    finally:
+        for pool in pools:
+            pool.join()
+
+
+def _write(rec: dict, job: Job) -> dict:
+    """Write the record (non-finite numbers as null) into the job's folder; return it as written."""
+    rec = {k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in rec.items()}
+    atomic_write_json(Path(job.out) / RECORD, rec)
+    return rec
+
+
+def dask_available() -> bool:
+    try:
+        import distributed  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+@contextlib.contextmanager
+def dask_client(scheduler: str | None = None, *, workers: int = 2):
+    """A ``distributed.Client`` on ``scheduler``, or on a loopback ``LocalCluster`` of ``workers`` processes.
+
+    Yields ``(client, owned)``; ``owned`` is True for the run's own cluster.
+    """
+    if not dask_available():
+        raise BatchError("trenchplan batch: --scheduler / --dask-local need dask[distributed]: "
+                         "pip install 'trenchplan[dask]'")
+    import logging
+
+    from distributed import Client, LocalCluster
+
+    if scheduler is None:
+        with _single_threaded_children():
+            cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
+                                   dashboard_address=None, silence_logs=logging.ERROR,
+                                   env={"OMP_NUM_THREADS": "1"})
+        try:
+            with Client(cluster) as client:
+                yield client, True
+        finally:
+            cluster.close()
+        return
+    try:
+        client = Client(scheduler, timeout=10)
+    except (OSError, TimeoutError, ValueError) as exc:
+        raise BatchError(f"trenchplan batch: --scheduler {scheduler}: cannot connect ({_one_line(exc)})") from None
+    with client:
+        yield client, False
+
+
+def run_dask(jobs: list[Job], done: Callable[[dict], None], client, *, owned: bool, timeout: float | None,
+             plots: bool, warm_start: bool, poll: float = 0.2) -> None:
+    """Run ``jobs`` on a Dask ``client``: one :class:`Lanes` lane per worker thread, one problem in flight each.
+
+    A lane's problems go to its worker (loose restriction: another worker may
+    take them if it is gone), so the worker's solver cache serves the lane's
+    structures; ``done(record)`` as each ends.
+    """
+    import uuid
+
+    from distributed import wait
+
+    def lane_workers() -> list[str]:
+        info = client.scheduler_info(n_workers=-1)["workers"]
+        return [addr for addr in sorted(info) for _ in range(max(int(info[addr].get("nthreads", 1)), 1))]
+
+    addrs = lane_workers()
+    if not addrs:
+        raise BatchError("trenchplan batch: the Dask cluster has no workers")
+    lanes = Lanes(jobs, len(addrs))
+    active: dict = {}  # future -> (lane, job, start time)
+    run_id = uuid.uuid4().hex[:8]
+
+    def submit(lane: int) -> None:
+        job = lanes.next(lane)
+        if job is not None:
+            fut = client.submit(solve_job, job, plots, warm_start, key=f"trenchplan-{job.name}-{run_id}",
+                                pure=False, retries=0, workers=[addrs[lane % len(addrs)]], allow_other_workers=True)
+            active[fut] = (lane, job, time.monotonic())
+
+    try:
+        for lane in range(len(addrs)):
+            submit(lane)
+        while active:
+            try:
+                finished = wait(list(active), timeout=poll, return_when="FIRST_COMPLETED").done
+            except TimeoutError:
+                finished = set()
+            free = []
+            for fut in finished:
+                lane, job, _ = active.pop(fut)
+                try:
+                    rec = fut.result()
+                except Exception as exc:  # noqa: BLE001 - a lost worker, an unpicklable result...
+                    rec = _write(failure_record(job, "error", _one_line(exc)), job)
+                done(rec)
+                free.append(lane)
+            now = time.monotonic()
+            late = [f for f, (_, _, t) in active.items() if timeout is not None and now - t > timeout]
+            if late:
+                running = client.processing() if owned else {}
+                hosts = []
+                for fut in late:
+                    lane, job, _ = active.pop(fut)
+                    fut.cancel()
+                    done(_write(failure_record(job, "timeout", _timeout_message(timeout)), job))
+                    hosts += [w for w, keys in running.items() if fut.key in keys]
+                    free.append(lane)
+                if hosts:  # a running C call cannot be cancelled: restart the worker running it
+                    client.restart_workers(sorted(set(hosts)), raise_for_error=False)
+                    addrs = lane_workers() or addrs
+            for lane in free:
+                submit(lane)
+    finally:
+        for fut in active:
+            fut.cancel()
+
+
+# ---------------------------------------------------------------- the batch
+
+@dataclass
+class BatchReport:
+    """What a batch did: every problem's record (input order), how many were skipped, the summary files."""
+
+    records: list[dict]
+    skipped: int
+    paths: dict[str, Path]
+    interrupted: bool = False
+
+    def counts(self) -> dict[str, int]:
+        out: dict[str, int] = {}
+        for r in self.records:
+            out[r["status"]] = out.get(r["status"], 0) + 1
+        return out
+
+    @property
+    def all_success(self) -> bool:
+        return all(r["status"] == "success" for r in self.records)
+
+    def summary_line(self) -> str:
+        counts = ", ".join(f"{v} {k}" for k, v in sorted(self.counts().items()))
+        skipped = f" ({self.skipped} already solved, skipped)" if self.skipped else ""
+        return f"{len(self.records)} problem(s): {counts}{skipped}"
+
+
+def read_record(job: Job) -> dict | None:
+    """The record of a finished earlier run of ``job`` (same spec text), else None."""
+    p = Path(job.out) / RECORD
+    try:
+        rec = json.loads(p.read_text())
+    except (OSError, ValueError):
+        return None
+    if rec.get("status") not in FINISHED or rec.get("sha") != job.sha or not (Path(job.out) / "result.json").is_file():
+        return None
+    return rec
+
+
+def run_batch(inputs: Iterable[str | Path], out_dir: str | Path, *, workers: int | None = None,
+              scheduler: str | None = None, dask_local: bool = False, timeout: float | None = None,
+              force: bool = False, plots: bool = False, warm_start: bool = False, progress: bool | None = None,
+              summary_plots: bool = True, max_tasks: int = 0) -> BatchReport:
+    """Solve every problem of ``inputs`` into ``out_dir`` (see module doc); the library call of ``trenchplan batch``.
+
+    ``progress`` None: a progress bar when stderr is a terminal. ``max_tasks`` > 0
+    replaces a local worker process after that many problems (for benchmarks).
+    A KeyboardInterrupt stops the workers, writes the summary of what finished
+    and is re-raised.
+    """
+    if scheduler is not None and dask_local:
+        raise BatchError("trenchplan batch: give --scheduler or --dask-local, not both")
+    if workers is not None and workers < 1:
+        raise BatchError(f"trenchplan batch: --workers = {workers}: allowed integers >= 1")
+    if timeout is not None and not (timeout > 0 and math.isfinite(timeout)):
+        raise BatchError(f"trenchplan batch: --timeout = {timeout:g}: allowed (0, inf) s")
+    if (scheduler is not None or dask_local) and not dask_available():
+        raise BatchError("trenchplan batch: --scheduler / --dask-local need dask[distributed]: "
+                         "pip install 'trenchplan[dask]'")
+    out = Path(out_dir)
+    jobs = collect(inputs, out)
+    if not jobs:
+        raise BatchError("trenchplan batch: no spec to solve")
+    records: dict[str, dict] = {}
+    todo: list[Job] = []
+    for job in jobs:
+        rec = None if force else read_record(job)
+        if rec is not None:
+            records[job.name] = rec
+        else:
+            todo.append(job)
+    skipped = len(records)
+    n_workers = workers or min(os.cpu_count() or 1, max(len(todo), 1))
+    show = sys.stderr.isatty() if progress is None else progress
+    from tqdm import tqdm
+
+    bar = tqdm(total=len(jobs), initial=skipped, disable=not show, unit="problem", file=sys.stderr,
+               dynamic_ncols=True)
+
+    def done(rec: dict) -> None:
+        records[rec["name"]] = rec
+        bar.update(1)
+        if show and rec["status"] != "success":
+            bar.write(f"{rec['name']}: {rec['status']} -- {rec['message']}", file=sys.stderr)
+
+    interrupted = False
+    try:
+        if todo and (scheduler is not None or dask_local):
+            with dask_client(scheduler, workers=n_workers) as (client, owned):
+                run_dask(todo, done, client, owned=owned, timeout=timeout, plots=plots, warm_start=warm_start)
+        elif todo:
+            run_local(todo, done, workers=n_workers, timeout=timeout, plots=plots, warm_start=warm_start,
+                      max_tasks=max_tasks)
+    except KeyboardInterrupt:
+        interrupted = True
+        raise
+    finally:
+        bar.close()
+        ordered = [records[j.name] for j in jobs if j.name in records]
+        paths = write_summary(ordered, out, plots=summary_plots)
+        report = BatchReport(ordered, skipped, paths, interrupted)
+    return report
+
+
+def summary_csv(records: list[dict]) -> str:
+    """CSV text of the records: :data:`COLUMNS` then one column per sweep grid path (empty: not a value)."""
+    grid: list[str] = []
+    for r in records:
+        grid += [k for k in r.get("values", {}) if k not in grid]
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow([*COLUMNS[:2], *grid, *COLUMNS[2:]])
+    for r in records:
+        row = [_cell(r.get(c)) for c in COLUMNS]
+        w.writerow([*row[:2], *[_cell(r.get("values", {}).get(k)) for k in grid], *row[2:]])
+    return buf.getvalue()
+
+
+def _cell(v) -> str:
+    if v is None:
+        return ""
+    if isinstance(v, float):
+        return "" if not math.isfinite(v) else f"{v:.6g}"
+    return str(v)
+
+
+def write_summary(records: list[dict], out_dir: str | Path, *, plots: bool = True) -> dict[str, Path]:
+    """``DIR/summary.csv`` and (``plots``) the summary PNGs; their paths by name."""
+    out = Path(out_dir)
+    paths = {SUMMARY_CSV: atomic_write_text(out / SUMMARY_CSV, summary_csv(records))}
+    if plots and records:
+        from planner.batch_plots import write_summary_plots
+
+        paths.update(write_summary_plots(records, out))
+    return paths
+
+
+__all__ = ["Job", "BatchError", "BatchReport", "collect", "cached_solve", "solve_job", "run_local", "run_dask", "Lanes",
+           "dask_client", "dask_available", "run_batch", "read_record", "result_record", "failure_record",
+           "summary_csv", "write_summary", "RECORD", "SUMMARY_CSV", "COLUMNS", "FINISHED"]

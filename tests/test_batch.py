@@ -1,0 +1,227 @@
+"""Batch solving (planner.batch, planner.sweep): sweeps expand as specs read, the local pool and a real Dask
+LocalCluster give the same results, a bad spec or a timeout fails alone, an interrupted batch goes on where it stopped."""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from planner.batch import RECORD, BatchError, Lanes, Job, run_batch
+from planner.output import read_result
+from planner.spec import SpecError, parse_spec
+from planner.sweep import expand_sweep, parse_path, set_path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+#: A small problem (3 stations) that solves in a fraction of a second.
+BASE = """\
+name: small
+soil: toyoura
+rover: k10-mini
+trenching_wheel: rear-right
+trench: {length: 0.2, stations: 3, speed: 0.03}
+target: {kind: depth-width, depth: 0.010, width: 0.05, bottom_width: 0.015}
+constraints:
+  traction_margin_fraction: 0.05
+"""
+
+SWEEP = """\
+sweep:
+  name: tiny
+  base: base.yaml
+  grid:
+    soil.friction_angle_deg: [32, 38]
+    target.depth: [0.008, 0.011]
+"""
+
+
+def _write(tmp_path: Path, name: str, text: str) -> Path:
+    p = tmp_path / name
+    p.write_text(text)
+    return p
+
+
+def _rows(out: Path) -> dict[str, dict]:
+    with open(out / "summary.csv") as f:
+        return {r["name"]: r for r in csv.DictReader(f)}
+
+
+# ---------------------------------------------------------------- sweep expansion
+
+def test_sweep_expands_the_grid_at_spec_paths(tmp_path):
+    import yaml
+
+    _write(tmp_path, "base.yaml", BASE)
+    data = yaml.safe_load(SWEEP)
+    data["sweep"]["set"] = {"constraints.slip_ratio_t": [-1.0, 0.95], "constraints.slip_ratio_t[1]": 0.9,
+                           "rover.wheel.width": 0.06}
+    sweep = expand_sweep(data, str(tmp_path / "tiny.yaml"))
+    assert [p.name for p in sweep.points] == ["tiny-000", "tiny-001", "tiny-002", "tiny-003"]
+    assert [p.values for p in sweep.points][1] == {"soil.friction_angle_deg": 32, "target.depth": 0.011}
+    problems = [parse_spec(p.data, p.name).to_problem() for p in sweep.points]
+    # the preset name became a preset with an override; the last grid key varies fastest
+    assert [round(math.degrees(p.soil.friction_angle), 6) for p in problems] == [32, 32, 38, 38]
+    assert problems[0].soil.cohesion == problems[3].soil.cohesion  # the rest of the toyoura preset is kept
+    depths = [-min(min(z) for z in p.target.z) for p in problems]
+    assert depths[0] == pytest.approx(0.008) and depths[1] == pytest.approx(0.011)
+    assert all(p.constraints.slip_ratio_t.hi == 0.9 and p.rover.wheel.width == 0.06 for p in problems)
+    assert problems[0].name == "tiny-000"
+
+
+def test_sweep_paths_and_errors():
+    assert parse_path("constraints.slip_ratio_t[1]") == ["constraints", "slip_ratio_t", 1]
+    d = {"soil": "lunar", "constraints": {"slip_ratio_t": [-1.0, 0.95]}}
+    set_path(d, "soil.cohesion", 300.0)
+    set_path(d, "constraints.slip_ratio_t[0]", -0.5)
+    assert d == {"soil": {"preset": "lunar", "cohesion": 300.0}, "constraints": {"slip_ratio_t": [-0.5, 0.95]}}
+    with pytest.raises(ValueError):
+        parse_path("soil..cohesion")
+    with pytest.raises(ValueError, match="no list at 'constraints.slip_ratio_d'"):
+        set_path(d, "constraints.slip_ratio_d[1]", 0.5)
+    for bad, where in [({"sweep": {"base": {}, "grid": {}}}, "sweep.grid"),
+                       ({"sweep": {"base": {}, "grid": {"a": 1}}}, "sweep.grid.a"),
+                       ({"sweep": {"base": {}, "grid": {"a": [1]}, "extra": 1}}, "sweep.extra"),
+                       ({"sweep": {"base": 3, "grid": {"a": [1]}}}, "sweep.base")]:
+        with pytest.raises(SpecError) as info:
+            expand_sweep(bad, "s.yaml")
+        assert info.value.path == where and "\n" not in str(info.value)
+
+
+def test_lanes_keep_a_structure_on_one_worker():
+    jobs = [Job(f"{g}{i}", "", "", group=g) for g in "abc" for i in range(3)] + [Job("bad", "", "")]
+    lanes = Lanes(jobs, 2)
+    firsts = [lanes.next(0).name, lanes.next(1).name]
+    assert firsts == ["a0", "b0"]
+    assert [lanes.next(0).name for _ in range(2)] == ["a1", "a2"]  # lane 0 keeps to its structure
+    names = set(firsts) | {"a1", "a2"}
+    while len(lanes):
+        names.add(lanes.next(0).name)  # lane 0 runs dry and takes over lane 1's work
+    assert names == {j.name for j in jobs}
+
+
+# ---------------------------------------------------------------- running batches
+
+def _records(out: Path) -> dict[str, dict]:
+    return {p.parent.name: json.loads(p.read_text()) for p in out.glob(f"*/{RECORD}")}
+
+
+def test_dask_local_cluster_gives_the_local_pool_results(tmp_path):
+    pytest.importorskip("distributed")
+    _write(tmp_path, "base.yaml", BASE)
+    sweep = _write(tmp_path, "tiny.yaml", SWEEP)
+    local = run_batch([sweep], tmp_path / "local", workers=1, progress=False)
+    dask = run_batch([sweep], tmp_path / "dask", workers=2, dask_local=True, progress=False)
+    assert [r["name"] for r in local.records] == [r["name"] for r in dask.records] == [f"tiny-{i:03d}" for i in range(4)]
+    for a, b in zip(local.records, dask.records):
+        assert a["status"] == b["status"] == "success"
+        assert b["objective"] == pytest.approx(a["objective"], rel=1e-6)
+        ra, rb = read_result(tmp_path / "local" / a["name"] / "result.json"), read_result(
+            tmp_path / "dask" / b["name"] / "result.json")
+        assert rb.column("s_t") == pytest.approx(ra.column("s_t"), abs=1e-6)
+        assert rb.column("depth") == pytest.approx(ra.column("depth"), abs=1e-9)
+    # one worker, two soils: the solver is built once per structure and reused for the other depth
+    assert sum(r["solver_built"] for r in local.records) == 2
+    # summary row = the result file: the depth error is the worst station's |achieved - target| depth
+    rows = _rows(tmp_path / "local")
+    for name, row in rows.items():
+        res = read_result(tmp_path / "local" / name / "result.json")
+        err = max(abs(s.depth + min(z)) for s, z in zip(res.stations, res.profiles.target))
+        assert float(row["depth_error_mm"]) == pytest.approx(err * 1e3, rel=1e-4)
+        assert float(row["min_traction_margin_N"]) == pytest.approx(min(res.column("traction_margin")), rel=1e-4)
+        assert float(row["min_traction_margin_N"]) >= -1e-3  # verified: the margin holds
+    assert row.keys() >= {"soil.friction_angle_deg", "target.depth", "iterations", "wall_time_s"}
+    assert (tmp_path / "local" / "summary_depth.png").stat().st_size > 0
+    assert (tmp_path / "local" / "summary_times.png").stat().st_size > 0
+
+
+def test_bad_spec_inside_a_batch_is_reported_and_the_rest_solve(tmp_path):
+    specs = tmp_path / "specs"
+    specs.mkdir()
+    _write(specs, "base.yaml", BASE)
+    _write(specs, "range.yaml", BASE.replace("speed: 0.03", "speed: 30"))
+    _write(specs, "broken.yaml", "name: [unclosed\n")
+    _write(specs, "sweep.yaml", SWEEP.replace("[32, 38]", "[32, 95]").replace("[0.008, 0.011]", "[0.008]"))
+    out = tmp_path / "out"
+    report = run_batch([specs], out, workers=2, progress=False, summary_plots=False)
+    by = {r["name"]: r for r in report.records}
+    assert set(by) == {"base", "broken", "range", "tiny-000", "tiny-001"}
+    assert by["base"]["status"] == by["tiny-000"]["status"] == "success"
+    assert by["range"]["status"] == by["broken"]["status"] == by["tiny-001"]["status"] == "error"
+    assert "trench.speed = 30: allowed (0, 10] m/s" in by["range"]["message"]
+    assert "invalid YAML" in by["broken"]["message"]
+    assert "soil.friction_angle_deg = 95" in by["tiny-001"]["message"]
+    assert all("\n" not in r["message"] for r in report.records)
+    assert not (out / "range" / "result.json").exists()
+    assert _rows(out)["range"]["status"] == "error"
+    assert not report.all_success
+
+
+def test_timeout_is_recorded_and_a_rerun_tries_again(tmp_path):
+    spec = _write(tmp_path, "base.yaml", BASE)
+    out = tmp_path / "out"
+    # the worker cannot even import the solver in 0.05 s: the problem is stopped and recorded
+    first = run_batch([spec], out, workers=1, timeout=0.05, progress=False, summary_plots=False)
+    assert first.records[0]["status"] == "timeout" and "timeout of 0.05 s" in first.records[0]["message"]
+    assert not (out / "base" / "result.json").exists()
+    again = run_batch([spec], out, workers=1, progress=False, summary_plots=False)
+    assert again.skipped == 0 and again.records[0]["status"] == "success"
+
+
+def test_interrupted_batch_reruns_without_redoing_finished_work(tmp_path):
+    _write(tmp_path, "base.yaml", BASE)
+    sweep = _write(tmp_path, "tiny.yaml", SWEEP.replace("[0.008, 0.011]", "[0.007, 0.008, 0.009, 0.010, 0.011]"))
+    out = tmp_path / "out"
+    code = (f"import sys; sys.path.insert(0, {str(ROOT)!r}); from planner.batch import run_batch\n"
+            f"try: run_batch([{str(sweep)!r}], {str(out)!r}, workers=1)\n"
+            "except KeyboardInterrupt: sys.exit(130)")
+    proc = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            env={**os.environ, "PYTHONPATH": str(ROOT)})
+    deadline = time.monotonic() + 120
+    while not list(out.glob(f"*/{RECORD}")) and time.monotonic() < deadline and proc.poll() is None:
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err.decode()[-2000:]
+    finished = _records(out)
+    assert 1 <= len(finished) < 10
+    assert not list(out.rglob(".*.tmp"))  # nothing half-written
+    stamps = {n: (out / n / "result.json").stat().st_mtime_ns for n in finished}
+    report = run_batch([sweep], out, workers=1, progress=False, summary_plots=False)
+    assert report.skipped == len(finished)
+    assert [r["status"] for r in report.records] == ["success"] * 10
+    assert {n: (out / n / "result.json").stat().st_mtime_ns for n in finished} == stamps  # not redone
+    assert len(_rows(out)) == 10
+
+
+def test_dask_needs_dask_installed(tmp_path, monkeypatch):
+    import planner.batch as batch
+
+    monkeypatch.setattr(batch, "dask_available", lambda: False)
+    spec = _write(tmp_path, "base.yaml", BASE)
+    with pytest.raises(BatchError, match=r"need dask\[distributed\]") as info:
+        run_batch([spec], tmp_path / "out", dask_local=True)
+    assert "\n" not in str(info.value)
+    with pytest.raises(BatchError, match="no such spec file or folder"):
+        run_batch([tmp_path / "missing.yaml"], tmp_path / "out")
+
+
+def test_shipped_sweeps_expand_to_valid_specs():
+    from planner.spec_loader import read_yaml_file
+
+    sweeps = sorted((ROOT / "problems" / "sweeps").glob("*.yaml"))
+    assert sweeps
+    for path in sweeps:
+        sweep = expand_sweep(read_yaml_file(path), str(path))
+        n = math.prod(len(v) for v in sweep.axes.values())
+        assert len(sweep.points) == n > 1
+        problems = [parse_spec(p.data, p.name).to_problem() for p in sweep.points]
+        assert len({p.name for p in problems}) == n
