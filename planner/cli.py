@@ -43,6 +43,7 @@ COMMANDS = {
     "profile": "Trench cross-section left by one wheel at (sinkage, s, beta).",
     "solve": "Solve a YAML schedule problem and write result.json, schedule.csv and plots.",
     "plot": "Redraw the plots of a result.json.",
+    "batch": "Solve many specs, folders and sweeps on a local process pool or on Dask.",
 }
 
 

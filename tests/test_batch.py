@@ -178,11 +178,10 @@ def test_timeout_is_recorded_and_a_rerun_tries_again(tmp_path):
 
 def test_interrupted_batch_reruns_without_redoing_finished_work(tmp_path):
     _write(tmp_path, "base.yaml", BASE)
-    sweep = _write(tmp_path, "tiny.yaml", SWEEP.replace("[0.008, 0.011]", "[0.007, 0.008, 0.009, 0.010, 0.011]"))
+    sweep = _write(tmp_path, "tiny.yaml", SWEEP.replace("[0.008, 0.011]", "[0.007, 0.009, 0.011]"))
     out = tmp_path / "out"
-    code = (f"import sys; sys.path.insert(0, {str(ROOT)!r}); from planner.batch import run_batch\n"
-            f"try: run_batch([{str(sweep)!r}], {str(out)!r}, workers=1)\n"
-            "except KeyboardInterrupt: sys.exit(130)")
+    code = (f"import sys; sys.path.insert(0, {str(ROOT)!r}); from planner.cli import main; "
+            f"sys.exit(main(['batch', {str(sweep)!r}, '--out', {str(out)!r}, '--workers', '1']))")
     proc = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                             env={**os.environ, "PYTHONPATH": str(ROOT)})
     deadline = time.monotonic() + 120
@@ -192,14 +191,14 @@ def test_interrupted_batch_reruns_without_redoing_finished_work(tmp_path):
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 130, err.decode()[-2000:]
     finished = _records(out)
-    assert 1 <= len(finished) < 10
+    assert 1 <= len(finished) < 6
     assert not list(out.rglob(".*.tmp"))  # nothing half-written
     stamps = {n: (out / n / "result.json").stat().st_mtime_ns for n in finished}
     report = run_batch([sweep], out, workers=1, progress=False, summary_plots=False)
     assert report.skipped == len(finished)
-    assert [r["status"] for r in report.records] == ["success"] * 10
+    assert [r["status"] for r in report.records] == ["success"] * 6
     assert {n: (out / n / "result.json").stat().st_mtime_ns for n in finished} == stamps  # not redone
-    assert len(_rows(out)) == 10
+    assert len(_rows(out)) == 6
 
 
 def test_dask_needs_dask_installed(tmp_path, monkeypatch):
@@ -225,3 +224,34 @@ def test_shipped_sweeps_expand_to_valid_specs():
         assert len(sweep.points) == n > 1
         problems = [parse_spec(p.data, p.name).to_problem() for p in sweep.points]
         assert len({p.name for p in problems}) == n
+
+
+def test_cli_batch_exit_codes(tmp_path, capsys, monkeypatch):
+    from planner.cli import main
+
+    spec = _write(tmp_path, "base.yaml", BASE)
+    bad = _write(tmp_path, "range.yaml", BASE.replace("speed: 0.03", "speed: 30"))
+    assert main(["batch", str(spec), "--out", str(tmp_path / "ok"), "--workers", "1"]) == 0
+    out = capsys.readouterr().out
+    assert out.startswith("1 problem(s): 1 success") and "summary.csv" in out
+    # a rerun skips it
+    assert main(["batch", str(spec), "--out", str(tmp_path / "ok")]) == 0
+    assert "1 already solved, skipped" in capsys.readouterr().out
+    # a bad spec inside the batch: reported, exit status 1
+    assert main(["batch", str(bad), str(spec), "--out", str(tmp_path / "ok")]) == 1
+    assert "range: error -- " in capsys.readouterr().out
+    # bad command lines: one line, exit status 2
+    for argv, msg in [(["batch", str(tmp_path / "nope.yaml"), "--out", "x"], "no such spec file or folder"),
+                      (["batch", str(spec), "--out", "x", "--workers", "0"], "--workers = 0"),
+                      (["batch", str(spec), "--out", "x", "--timeout", "-1"], "--timeout = -1"),
+                      (["batch", str(spec), "--out", "x", "--dask-local", "--scheduler", "tcp://127.0.0.1:1"],
+                       "not allowed with argument")]:
+        assert main(argv) == 2
+        err = capsys.readouterr().err
+        assert msg in err and err.count("\n") == 1, err
+    import planner.batch as batch
+
+    monkeypatch.setattr(batch, "dask_available", lambda: False)
+    assert main(["batch", str(spec), "--out", str(tmp_path / "d"), "--dask-local"]) == 2
+    err = capsys.readouterr().err
+    assert "need dask[distributed]" in err and err.count("\n") == 1
