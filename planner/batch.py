@@ -59,7 +59,8 @@ from pathlib import Path
 from typing import Callable, Iterable
 
 from dynamics.errors import InputError
-from planner.io import atomic_write_json, atomic_write_text
+from planner.interrupts import Interrupted
+from planner.io import atomic_write_json, atomic_write_text, check_output_dir, remove_file
 from planner.spec import SpecError
 
 #: Per-problem record written last into DIR/<name>/ (the "done" marker).
@@ -223,6 +224,7 @@ def solve_job(job: Job, plots: bool = False, warm_start: bool = False) -> dict:
 
     t0, started = time.perf_counter(), time.time()
     _local.built = False
+    remove_file(Path(job.out) / RECORD)  # an old record must not vouch for files about to be replaced
     if job.error:
         rec = failure_record(job, "error", job.error)
     else:
@@ -549,8 +551,9 @@ def run_batch(inputs: Iterable[str | Path], out_dir: str | Path, *, workers: int
 
     ``progress`` None: a progress bar when stderr is a terminal. ``max_tasks`` > 0
     replaces a local worker process after that many problems (for benchmarks).
-    A KeyboardInterrupt stops the workers, writes the summary of what finished
-    and is re-raised.
+    A KeyboardInterrupt (or :class:`planner.interrupts.Interrupted` under the
+    CLI's handlers) stops the workers, writes the summary of what finished and
+    is re-raised.
     """
     if scheduler is not None and dask_local:
         raise BatchError("trenchplan batch: give --scheduler or --dask-local, not both")
@@ -561,7 +564,7 @@ def run_batch(inputs: Iterable[str | Path], out_dir: str | Path, *, workers: int
     if (scheduler is not None or dask_local) and not dask_available():
         raise BatchError("trenchplan batch: --scheduler / --dask-local need dask[distributed]: "
                          "pip install 'trenchplan[dask]'")
-    out = Path(out_dir)
+    out = check_output_dir(out_dir)
     jobs = collect(inputs, out)
     if not jobs:
         raise BatchError("trenchplan batch: no spec to solve")
@@ -595,7 +598,7 @@ def run_batch(inputs: Iterable[str | Path], out_dir: str | Path, *, workers: int
         elif todo:
             run_local(todo, done, workers=n_workers, timeout=timeout, plots=plots, warm_start=warm_start,
                       max_tasks=max_tasks)
-    except KeyboardInterrupt:
+    except (KeyboardInterrupt, Interrupted):
         interrupted = True
         raise
     finally:

@@ -4,7 +4,8 @@ Exit status: 0 when every problem is verified (``success``), 1 when any ended
 otherwise (infeasible, not converged, an invalid spec inside the batch, a
 timeout: each is recorded in DIR/summary.csv with its reason and the others
 are solved), 2 for bad command-line input (no such path, Dask not installed),
-130 when interrupted (what finished is kept; a rerun goes on from there).
+130 / 143 when interrupted by SIGINT / SIGTERM (what finished is kept; a rerun
+goes on from there).
 """
 
 from __future__ import annotations
@@ -29,14 +30,15 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from planner.batch import run_batch
+    from planner.interrupts import Interrupted
 
     try:
         report = run_batch(args.inputs, args.out, workers=args.workers, scheduler=args.scheduler,
                            dask_local=args.dask_local, timeout=args.timeout, force=args.force, plots=args.plots,
                            warm_start=args.warm_start)
-    except KeyboardInterrupt:
-        print(f"interrupted: finished problems are kept in {args.out}; run again to go on", file=sys.stderr)
-        return 130
+    except Interrupted:
+        print(f"finished problems are kept in {args.out}; run the same command again to go on", file=sys.stderr)
+        raise  # planner.cli.main: one line, exit status 130 (SIGINT) or 143 (SIGTERM)
     print(report.summary_line())
     for rec in report.records:
         if rec["status"] != "success":
