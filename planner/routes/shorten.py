@@ -1,0 +1,180 @@
+"""Shortening a route by Reeds-Shepp shortcuts checked densely against the validity checker.
+
+A route here is its start pose and a list of pieces ``(gear, curvature, length)``:
+``gear`` +1 forward or -1 reverse, ``curvature`` [1/m], arc ``length`` [m] > 0.
+The rover's kinematics (:mod:`planner.routes.propagate`) trace the same arcs
+whatever the slip, so a route's geometry is fixed by its pieces and the slip
+only sets the time along it.
+
+Shortcut pass: pick two arc positions a < b on the route at random (numpy
+Generator, seeded: the pass repeats), join their poses with the shortest
+Reeds-Shepp curve of turning radius 1 / max_curvature (OMPL's
+``ReedsSheppStateSpace``: arcs of curvature +/- max_curvature and straights,
+forward and reverse, i.e. controls the rover has), and keep it if it is
+shorter and every pose along it at ``resolution`` spacing is valid. OMPL gives
+the curve's poses only (``interpolate``, uniform in arc length), not its
+segments, so the pieces are recovered from poses sampled every
+``resolution / 10``: each interval is classified by its gear (the sign of its
+chord along the heading) and its heading change, which places each segment
+boundary to within that spacing; the segment lengths are then corrected by a
+few Gauss-Newton steps to end exactly on the target pose. The route that
+results is re-traced from its pieces and re-checked in full by the caller.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .propagate import arc, wrap_angle
+
+
+def merge(pieces: list) -> list:
+    """Consecutive pieces of equal gear and curvature joined; empty ones dropped."""
+    out: list = []
+    for g, k, L in pieces:
+        if L <= 1e-12:
+            continue
+        if out and out[-1][0] == g and out[-1][1] == k:
+            out[-1] = (g, k, out[-1][2] + L)
+        else:
+            out.append((g, k, L))
+    return out
+
+
+def split(pieces: list, s: float) -> tuple[list, list]:
+    """The pieces before and after arc position ``s`` [m]."""
+    before, after, acc = [], [], 0.0
+    for g, k, L in pieces:
+        if acc + L <= s:
+            before.append((g, k, L))
+        elif acc >= s:
+            after.append((g, k, L))
+        else:
+            before.append((g, k, s - acc))
+            after.append((g, k, acc + L - s))
+        acc += L
+    return before, after
+
+
+def pose_at(start, pieces: list, s: float) -> tuple[float, float, float]:
+    """Pose at arc position ``s`` [m] (exact arcs)."""
+    x, y, yaw = start
+    for g, k, L in split(pieces, s)[0]:
+        x, y, yaw = arc(x, y, yaw, g * L, k)
+    return x, y, wrap_angle(yaw)
+
+
+def _pieces_from_poses(poses: list, delta: float, max_curvature: float) -> list:
+    """Reeds-Shepp pieces from poses sampled every ``delta`` [m] of arc (see module doc)."""
+    pieces = []
+    for (x0, y0, a0), (x1, y1, a1) in zip(poses[:-1], poses[1:]):
+        dyaw = wrap_angle(a1 - a0)
+        mid = a0 + 0.5 * dyaw
+        gear = 1 if (x1 - x0) * math.cos(mid) + (y1 - y0) * math.sin(mid) >= 0 else -1
+        turn = round(dyaw / (gear * delta * max_curvature))
+        pieces.append((gear, max(-1, min(1, turn)) * max_curvature, delta))
+    return merge(pieces)
+
+
+def _fit_lengths(pa, pb, pieces: list, iterations: int = 4):
+    """The pieces with their lengths corrected (least-norm Gauss-Newton) so that they end exactly at ``pb``.
+
+    The sampled boundaries are within a sample spacing of the true ones; the
+    correction is of that size. None if it would make a length negative or fails.
+    """
+    lengths = np.array([L for _, _, L in pieces])
+
+    def residual(ls):
+        x, y, yaw = pa
+        for (g, k, _), L in zip(pieces, ls):
+            x, y, yaw = arc(x, y, yaw, g * L, k)
+        return np.array([x - pb[0], y - pb[1], wrap_angle(yaw - pb[2])])
+
+    if len(pieces) < 3:
+        return pieces if np.abs(residual(lengths)).max() <= 1e-7 else None
+    for _ in range(iterations):
+        r = residual(lengths)
+        if np.abs(r).max() <= 1e-9:
+            break
+        jac = np.empty((3, len(lengths)))
+        for i in range(len(lengths)):
+            step = np.zeros(len(lengths))
+            step[i] = 1e-7
+            jac[:, i] = (residual(lengths + step) - r) / 1e-7
+        lengths = lengths - np.linalg.pinv(jac) @ r
+        if lengths.min() < 0:
+            return None
+    return [(g, k, float(L)) for (g, k, _), L in zip(pieces, lengths)]
+
+
+def rs_connect(space, is_valid, pa, pb, *, max_curvature: float, resolution: float, scratch):
+    """Reeds-Shepp pieces from pose ``pa`` to ``pb`` if every pose along the curve is valid, else None.
+
+    ``space`` is an OMPL ``ReedsSheppStateSpace`` of radius 1 / max_curvature and
+    ``scratch`` three of its states. Checked every ``resolution`` metres; the
+    pieces are recovered from poses every ``resolution / 10`` (module doc), their
+    lengths then corrected to end exactly at ``pb`` (:func:`_fit_lengths`; None if
+    that fails).
+    """
+    sa, sb, si = scratch
+    for state, pose in ((sa, pa), (sb, pb)):
+        state.setX(pose[0])
+        state.setY(pose[1])
+        state.setYaw(pose[2])
+    d = space.distance(sa, sb)
+    n = max(1, math.ceil(d / resolution))
+    for i in range(1, n + 1):
+        space.interpolate(sa, sb, i / n, si)
+        if not is_valid(si.getX(), si.getY(), si.getYaw()):
+            return None
+    m = max(1, math.ceil(10 * d / resolution))
+    poses = [tuple(pa)]
+    for i in range(1, m + 1):
+        space.interpolate(sa, sb, i / m, si)
+        poses.append((si.getX(), si.getY(), si.getYaw()))
+    new = _fit_lengths(pa, pb, _pieces_from_poses(poses, d / m, max_curvature))
+    if new is None:
+        return None
+    end = pose_at(pa, new, sum(L for _, _, L in new))
+    if math.hypot(end[0] - pb[0], end[1] - pb[1]) > 1e-7 or abs(wrap_angle(end[2] - pb[2])) > 1e-7:
+        return None
+    return new
+
+
+def shortcut(is_valid, start, pieces: list, *, max_curvature: float, resolution: float,
+             iterations: int, rng: np.random.Generator, ompl_base) -> list:
+    """The route after ``iterations`` Reeds-Shepp shortcut attempts (see module doc).
+
+    ``is_valid(x, y, yaw) -> bool`` is the validity check. A shortcut ends exactly
+    (1e-7) on the pose it replaces up to, so the rest of the route is unchanged.
+    ``ompl_base`` is the ``ompl.base`` module (passed in so that no OMPL object
+    lives at module scope).
+    """
+    space = ompl_base.ReedsSheppStateSpace(1.0 / max_curvature)
+    scratch = (space.allocState(), space.allocState(), space.allocState())
+    pieces = merge(list(pieces))
+    for _ in range(iterations):
+        total = sum(L for _, _, L in pieces)
+        a, b = np.sort(rng.uniform(0.0, total, 2))
+        if b - a < 2 * resolution:
+            continue
+        pa, pb = pose_at(start, pieces, a), pose_at(start, pieces, b)
+        scratch[0].setX(pa[0])
+        scratch[0].setY(pa[1])
+        scratch[0].setYaw(pa[2])
+        scratch[1].setX(pb[0])
+        scratch[1].setY(pb[1])
+        scratch[1].setYaw(pb[2])
+        if space.distance(scratch[0], scratch[1]) >= (b - a) - resolution:
+            continue
+        new = rs_connect(space, is_valid, pa, pb, max_curvature=max_curvature, resolution=resolution,
+                         scratch=scratch)
+        if new is None:
+            continue
+        pieces = merge(split(pieces, a)[0] + new + split(pieces, b)[1])
+    return pieces
+
+
+__all__ = ["merge", "split", "pose_at", "rs_connect", "shortcut"]
