@@ -88,51 +88,46 @@ class TractionTable:
     speed_ratio: np.ndarray
     weight: float
 
-    def _index(self, theta: float):
-        u = (theta - self.slope[0]) / (self.slope[1] - self.slope[0])
-        if not 0.0 <= u <= len(self.slope) - 1:
-            return None
-        i = min(int(u), len(self.slope) - 2)
-        return i, u - i
+    def __post_init__(self):
+        # plain lists and floats: these lookups run in OMPL's inner loop, where numpy scalars are slow
+        object.__setattr__(self, "_lists", {k: getattr(self, k).tolist() for k in
+                                            ("slip_ratio", "margin", "energy_per_metre", "speed_ratio")})
+        object.__setattr__(self, "_grid", (float(self.slope[0]), float(self.slope[1] - self.slope[0]),
+                                           len(self.slope)))
+
+    def _at(self, name: str, theta: float, outside: float) -> float:
+        """Linear interpolation of column ``name`` at slope ``theta`` [rad]; ``outside`` beyond the table."""
+        lo, step, n = self._grid
+        u = (theta - lo) / step
+        if not 0.0 <= u <= n - 1:
+            return outside
+        i = min(int(u), n - 2)
+        w = u - i
+        col = self._lists[name]
+        return (1 - w) * col[i] + w * col[i + 1]
 
     def margin_at(self, theta: float) -> float:
         """Traction margin [N] at slope ``theta`` [rad], linear in slope.
 
-        -inf beyond the table and inside a slope interval with an end where no slip
-        balances the slope, so that wherever the margin is finite the slip and the
-        travel speed are too.
+        -inf beyond the table and wherever the interpolated slip is nan (an end of the
+        slope interval where no slip balances the slope), so that wherever the
+        margin is finite the slip and the travel speed are too.
         """
-        iw = self._index(theta)
-        if iw is None:
+        if self._at("slip_ratio", theta, math.nan) != self._at("slip_ratio", theta, math.nan):
             return -math.inf
-        i, w = iw
-        if (w < 1 and self.slip_ratio[i] != self.slip_ratio[i]) or (w > 0 and self.slip_ratio[i + 1] != self.slip_ratio[i + 1]):
-            return -math.inf
-        return float((1 - w) * self.margin[i] + w * self.margin[i + 1])
+        return self._at("margin", theta, -math.inf)
 
     def slip_at(self, theta: float) -> float:
         """Steady slip ratio [-] at slope ``theta`` [rad]; nan where traction is lost."""
-        iw = self._index(theta)
-        if iw is None:
-            return math.nan
-        i, w = iw
-        return float((1 - w) * self.slip_ratio[i] + w * self.slip_ratio[i + 1])
+        return self._at("slip_ratio", theta, math.nan)
 
     def speed_ratio_at(self, theta: float) -> float:
         """Travel speed per rim speed v / (r omega) [-] at slope ``theta`` [rad]; nan where traction is lost."""
-        iw = self._index(theta)
-        if iw is None:
-            return math.nan
-        i, w = iw
-        return float((1 - w) * self.speed_ratio[i] + w * self.speed_ratio[i + 1])
+        return self._at("speed_ratio", theta, math.nan)
 
     def energy_at(self, theta: float) -> float:
         """Mechanical energy per metre [J/m] at slope ``theta`` [rad]; nan where traction is lost."""
-        iw = self._index(theta)
-        if iw is None:
-            return math.nan
-        i, w = iw
-        return float((1 - w) * self.energy_per_metre[i] + w * self.energy_per_metre[i + 1])
+        return self._at("energy_per_metre", theta, math.nan)
 
 
 def _steady_slip(force: np.ndarray, required: float) -> float:
