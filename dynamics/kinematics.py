@@ -32,7 +32,7 @@ MIN_SPIN_RATIO = 1e-3
 MAX_SLIP_RATIO = 0.999
 
 
-def spin_ratio(slip_ratio, ops: Ops):
+def spin_ratio(slip_ratio, ops: Ops, floor: float = MIN_SPIN_RATIO):
     """rho = r omega / v [-] for the slip-ratio convention of this module.
 
     Parameters
@@ -41,13 +41,16 @@ def spin_ratio(slip_ratio, ops: Ops):
         s in [-1, 1).
     ops : Ops
         Exact or smooth branch primitives.
+    floor : float
+        Smallest value returned (default :data:`MIN_SPIN_RATIO`, for divisions;
+        0 keeps a locked wheel's rho = 0).
     """
     s = ops.min(slip_ratio, MAX_SLIP_RATIO, 1e-3)
     driving = 1.0 / (1.0 - s)
     braking = 1.0 + s
     # Both branches are 1 with slope 1 at s = 0, so the blend width matters little.
     rho = ops.where(s, driving, braking, 0.02)
-    return ops.max(rho, MIN_SPIN_RATIO, 1e-4)
+    return ops.max(rho, floor, 1e-4)
 
 
 def inverse_spin_ratio(slip_ratio, ops: Ops):

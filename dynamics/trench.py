@@ -2,19 +2,27 @@
 
 Maps sinkage h0 [m], slip ratio s [-] and slip angle beta [rad] to the
 cross-section of the trench, through the four phases of the paper's soil-flow
-model (:mod:`dynamics.trench_flow`: eqs. 1-7, Fig. 4). One CasADi code gives
-the exact variant (``ops=EXACT``) and the smooth, C2 variant (``Ops.smooth``).
+model (eqs. 1-7, Fig. 4). One CasADi code gives the exact variant
+(``ops=EXACT``) and the smooth, C2 variant (``Ops.smooth``) of each of two
+readings of the model (``trench_model``):
 
-The cross-section is a polyline of ``K = 7`` vertices (coincident where a
+* ``"reference"`` (default): the choices of the authors' validated
+  implementation (:mod:`dynamics.trench_reference`), reproducing its output on
+  the paper's 75-case grid;
+* ``"paper"``: our reading of the text (:mod:`dynamics.trench_flow`).
+
+The cross-section is a polyline of ``K = 8`` vertices (coincident where a
 feature is absent), left to right:
 
 0. left edge of the disturbed soil (z = 0)
 1. left pile peak (height h_L3)
 2. left end of the bottom / shelf
-3. right end of the bottom / shelf
-4. notch bottom below the step (coincides with 3 without a step)
-5. right pile peak (height h_R3)
-6. right edge of the disturbed soil (z = 0)
+3. right end of the bottom / shelf (top of the step's face)
+4. foot of the step's face (coincides with 3 without a step)
+5. right end of the notch or of the bottom beside the step (coincides with 4
+   where the face meets the right wall, and in the ``paper`` reading)
+6. right pile peak (height h_R3)
+7. right edge of the disturbed soil (z = 0)
 
 Frame: y lateral, positive to the right of the direction of travel, 0 at the
 centre of the wheel's footprint on the undisturbed surface; z up, 0 = the
@@ -33,19 +41,22 @@ import casadi as ca
 import numpy as np
 
 from .branching import EXACT, Ops
-from .errors import ParameterError, check_range
+from .errors import InputError, ParameterError, check_range
 from .params import Soil, Wheel, check_state
 from .polyline import polyline_area, profile_on_grid
-from .trench_flow import ANGLE_WIDTH, LENGTH_WIDTH, deposition, grouser_removal, inward_flow, soil_separation
+from .trench_flow import (ANGLE_WIDTH, DEFAULT_TRENCH_MODEL, HIGH_SPLIT_ANGLE, LENGTH_WIDTH, LOW_ANGLE, TRENCH_MODELS,
+                          deposition, grouser_removal, inward_flow, soil_separation)
+from .trench_reference import deposition_reference, pre_deposition
 
 TRENCH_FEATURES = ("depth", "bottom_width", "step_width", "step_height", "pile_left", "pile_right",
                    "pile_left_y", "pile_right_y", "width", "net_area", "total_area", "rotated_area")
 
 #: Number of polyline vertices.
-K = 7
+K = 8
 
-#: A step lower than this [m] is not reported as a step (its shelf counts as the flat bottom):
-#: about the 0.6 mm scan noise of the paper's flat surface (Sec. III).
+#: ``paper`` reading: a step lower than this [m] is not reported as a step (its shelf counts as
+#: the flat bottom): about the 0.6 mm scan noise of the paper's flat surface (Sec. III). The
+#: ``reference`` reading reports every step its implementation forms (even 0 high).
 STEP_MIN_HEIGHT = 5e-4
 
 #: Width tolerance [m] of :func:`classify_shape`.
@@ -56,6 +67,17 @@ PROFILE_JSON_KEYS = ("y", "z", "depth", "shape", "bottom_width", "step_width", "
                      "pile_left", "pile_right", "width", "net_area")
 
 
+class UnknownTrenchModel(InputError):
+    """A ``trench_model`` that is not one of :data:`TRENCH_MODELS`."""
+
+
+def check_trench_model(trench_model: str) -> str:
+    """The name if it is one of :data:`TRENCH_MODELS`, else :class:`UnknownTrenchModel` (one line)."""
+    if trench_model not in TRENCH_MODELS:
+        raise UnknownTrenchModel(f"trench_model = '{trench_model}' is unknown: allowed {', '.join(TRENCH_MODELS)}")
+    return trench_model
+
+
 def _check_inputs(wheel: Wheel, sinkage, slip_ratio, slip_angle) -> None:
     """Numeric inputs only: sinkage in (0, r] (the projection of eq. 1 assumes h0 <= r), s, beta."""
     check_state(wheel, slip_ratio=slip_ratio, slip_angle=slip_angle)
@@ -63,11 +85,11 @@ def _check_inputs(wheel: Wheel, sinkage, slip_ratio, slip_angle) -> None:
         check_range("sinkage", sinkage, 0, wheel.radius, lo_open=True, unit="m")
 
 
-def _right_turned_section(soil: Soil, wheel: Wheel, sinkage, slip_ratio, a, ops: Ops) -> dict:
-    """Cross-section for a = |beta| >= 0: vertices and features (unmirrored)."""
+def _paper_section(soil: Soil, wheel: Wheel, sinkage, slip_ratio, a, ops: Ops) -> dict:
+    """``paper`` reading, a = |beta| >= 0: vertices and features (unmirrored)."""
     T = np.tan(soil.friction_angle)
-    sep = soil_separation(wheel, sinkage, a, ops)
-    rem = grouser_removal(soil, wheel, sep, slip_ratio, a, ops)
+    sep = soil_separation(wheel, sinkage, a, ops, trench_model="paper")
+    rem = grouser_removal(soil, wheel, sep, slip_ratio, a, ops, trench_model="paper")
     flow = inward_flow(soil, wheel, sinkage, a, sep, rem, ops)
     dep = deposition(soil, wheel, a, sep, rem, flow, ops)
     d, yb = flow["d"], flow["y_b"]
@@ -75,17 +97,20 @@ def _right_turned_section(soil: Soil, wheel: Wheel, sinkage, slip_ratio, a, ops:
     hl, hr = ops.relu(flow["h_L3"], 1e-5), ops.relu(flow["h_R3"], 1e-5)
     yd = yb + flow["p3"]
     m, notch = dep["m"], dep["B"]
+    y_notch = yd + m / T - notch / 2
     y = ca.vertcat(
         yb - (d + 2 * hl) / T,
         yb - (d + hl) / T,
         yb - m / T,
         yd + m / T - notch,
-        yd + m / T - notch / 2,
+        y_notch,
+        y_notch,  # the paper reading's notch has one bottom vertex
         yd + (d + hr) / T,
         yd + (d + 2 * hr) / T,
     )
     shelf_z = -d + m
-    z = ca.vertcat(0 * d, hl, shelf_z, shelf_z, shelf_z - notch * T / 2, hr, 0 * d)
+    z_notch = shelf_z - notch * T / 2
+    z = ca.vertcat(0 * d, hl, shelf_z, shelf_z, z_notch, z_notch, hr, 0 * d)
     step_height = notch * T / 2
     shelf = y[3] - y[2]
     is_step = ops.step(step_height - STEP_MIN_HEIGHT, LENGTH_WIDTH)
@@ -96,16 +121,33 @@ def _right_turned_section(soil: Soil, wheel: Wheel, sinkage, slip_ratio, a, ops:
         step_height=step_height,
         pile_left=hl,
         pile_right=hr,
-        pile_left_y=y[1],
-        pile_right_y=y[5],
-        width=y[6] - y[0],
         total_area=sep["A_tot"],
         rotated_area=rem["A_rot"],
     )
     return dict(feats, y_vertices=y, z_vertices=z)
 
 
-def trench_section(soil: Soil, wheel: Wheel, sinkage, slip_ratio, slip_angle, *, ops: Ops = EXACT) -> dict:
+def _reference_section(soil: Soil, wheel: Wheel, sinkage, slip_ratio, a, ops: Ops) -> dict:
+    """``reference`` reading, a = |beta| >= 0: vertices and features (unmirrored)."""
+    sep = soil_separation(wheel, sinkage, a, ops, trench_model="reference")
+    rem = grouser_removal(soil, wheel, sep, slip_ratio, a, ops, trench_model="reference")
+    pre = pre_deposition(soil, wheel, sinkage, a, sep, rem, ops)
+    dep = deposition_reference(soil, wheel, sinkage, a, sep, rem, pre, ops)
+    feats = {k: dep[k] for k in ("depth", "bottom_width", "step_width", "step_height", "pile_left", "pile_right")}
+    return dict(feats, total_area=sep["A_tot"], rotated_area=rem["A_rot"], y_vertices=dep["y"], z_vertices=dep["z"])
+
+
+def _right_turned_section(soil: Soil, wheel: Wheel, sinkage, slip_ratio, a, ops: Ops, trench_model: str) -> dict:
+    """Cross-section for a = |beta| >= 0 (unmirrored), with the peaks' positions and the width."""
+    build = _reference_section if trench_model == "reference" else _paper_section
+    sec = build(soil, wheel, sinkage, slip_ratio, a, ops)
+    y = sec["y_vertices"]
+    sec.update(pile_left_y=y[1], pile_right_y=y[K - 2], width=y[K - 1] - y[0])
+    return sec
+
+
+def trench_section(soil: Soil, wheel: Wheel, sinkage, slip_ratio, slip_angle, *, ops: Ops = EXACT,
+                   trench_model: str = DEFAULT_TRENCH_MODEL) -> dict:
     """Trench cross-section as CasADi expressions.
 
     Parameters
@@ -119,6 +161,8 @@ def trench_section(soil: Soil, wheel: Wheel, sinkage, slip_ratio, slip_angle, *,
         beta [rad] in [-pi/2, pi/2], > 0 with the wheel turned right of travel.
     ops : Ops
         ``EXACT`` or ``Ops.smooth(sharpness)``.
+    trench_model : str
+        ``"reference"`` (default, the authors' implementation) or ``"paper"``.
 
     Returns
     -------
@@ -127,11 +171,12 @@ def trench_section(soil: Soil, wheel: Wheel, sinkage, slip_ratio, slip_angle, *,
         pile heights positive) and ``y_vertices``, ``z_vertices`` (K x 1 columns).
     """
     _check_inputs(wheel, sinkage, slip_ratio, slip_angle)
+    check_trench_model(trench_model)
     sigma = ops.sign(slip_angle, ANGLE_WIDTH)
     # |beta| = beta sign(beta): smooth, beta tanh(beta / w) is exact to exp(-2|beta|/w) away
     # from 0 (ops.abs would shift every angle by w).
     a = slip_angle * sigma
-    sec = _right_turned_section(soil, wheel, sinkage, slip_ratio, a, ops)
+    sec = _right_turned_section(soil, wheel, sinkage, slip_ratio, a, ops, trench_model)
     keep, flip = (1 + sigma) / 2, (1 - sigma) / 2
     y, z = sec["y_vertices"], sec["z_vertices"]
     rev = list(range(K - 1, -1, -1))
@@ -151,22 +196,27 @@ def _outputs() -> tuple[str, ...]:
     return ("z",) + TRENCH_FEATURES + ("y_vertices", "z_vertices")
 
 
-@functools.lru_cache(maxsize=64)
-def trench_function(soil: Soil, wheel: Wheel, y_grid: tuple[float, ...], *, ops: Ops = EXACT) -> ca.Function:
+def trench_function(soil: Soil, wheel: Wheel, y_grid: tuple[float, ...], *, ops: Ops = EXACT,
+                    trench_model: str = DEFAULT_TRENCH_MODEL) -> ca.Function:
     """CasADi Function (sinkage, slip_ratio, slip_angle) -> z on ``y_grid`` [m], features, vertices.
 
     Outputs, by name: ``z`` (len(y_grid) x 1), each of :data:`TRENCH_FEATURES`,
     ``y_vertices`` and ``z_vertices`` (K x 1). Built once per (soil, wheel,
-    grid, ops) and cached; SX inside, so ``.map(N)`` batches it cheaply.
+    grid, ops, trench_model) and cached; SX inside, so ``.map(N)`` batches it cheaply.
     """
+    return _trench_function(soil, wheel, tuple(y_grid), ops, check_trench_model(trench_model))
+
+
+@functools.lru_cache(maxsize=64)
+def _trench_function(soil: Soil, wheel: Wheel, y_grid: tuple[float, ...], ops: Ops, trench_model: str) -> ca.Function:
     h0, s, beta = ca.SX.sym("sinkage"), ca.SX.sym("slip_ratio"), ca.SX.sym("slip_angle")
-    sec = trench_section(soil, wheel, h0, s, beta, ops=ops)
+    sec = trench_section(soil, wheel, h0, s, beta, ops=ops, trench_model=trench_model)
     grid = ca.DM(list(y_grid)) if len(y_grid) else ca.DM.zeros(0, 1)
     z = profile_on_grid(sec["y_vertices"], sec["z_vertices"], grid, ops=ops) if len(y_grid) else ca.SX.zeros(0, 1)
     names = _outputs()
     values = [z] + [sec[k] for k in TRENCH_FEATURES] + [sec["y_vertices"], sec["z_vertices"]]
     tag = "smooth" if ops.is_smooth else "exact"
-    return ca.Function(f"trench_{tag}", [h0, s, beta], values,
+    return ca.Function(f"trench_{trench_model}_{tag}", [h0, s, beta], values,
                        ["sinkage", "slip_ratio", "slip_angle"], list(names))
 
 
@@ -219,14 +269,51 @@ def _dedupe(y: np.ndarray, z: np.ndarray, tol: float = 1e-12) -> tuple[np.ndarra
 
 
 def trench_profile(soil: Soil, wheel: Wheel, sinkage: float, slip_ratio: float, slip_angle: float, *,
-                   ops: Ops = EXACT) -> TrenchProfile:
+                   ops: Ops = EXACT, trench_model: str = DEFAULT_TRENCH_MODEL) -> TrenchProfile:
     """Numeric cross-section for one (h0 [m], s [-], beta [rad]); validates the inputs."""
     _check_inputs(wheel, sinkage, slip_ratio, slip_angle)
-    res = trench_function(soil, wheel, (), ops=ops)(sinkage=sinkage, slip_ratio=slip_ratio,
-                                                     slip_angle=slip_angle)
+    res = trench_function(soil, wheel, (), ops=ops, trench_model=trench_model)(
+        sinkage=sinkage, slip_ratio=slip_ratio, slip_angle=slip_angle)
     f = {k: float(res[k]) for k in TRENCH_FEATURES}
     y, z = _dedupe(np.array(res["y_vertices"]).ravel(), np.array(res["z_vertices"]).ravel())
     return TrenchProfile(y=y, z=z, shape=classify_shape(f["bottom_width"], f["step_width"]), **f)
+
+
+def slip_angle_switches(wheel: Wheel, sinkage, trench_model: str = DEFAULT_TRENCH_MODEL) -> np.ndarray:
+    """Slip angles |beta| [rad] where the exact model switches regime, for each sinkage h0 [m].
+
+    10 and 80 deg (Sec. II-B-1), the corner alignment tan(beta) = b / (2 sqrt(2 r h0 - h0^2))
+    (Sec. II-B-2) and, in the ``reference`` reading, the even split by area
+    (A_el = h0 b cos(beta): tan(beta) = 3 b / (4 sqrt(2 r h0 - h0^2))). Shape (n_switches, len(h0)).
+    """
+    h0 = np.atleast_1d(np.asarray(sinkage, float))
+    half_chord = np.sqrt(2 * wheel.radius * h0 - h0 * h0)
+    rows = [np.full_like(h0, LOW_ANGLE), np.full_like(h0, HIGH_SPLIT_ANGLE), np.arctan2(wheel.width, 2 * half_chord)]
+    if check_trench_model(trench_model) == "reference":
+        rows.append(np.arctan2(3 * wheel.width, 4 * half_chord))
+    return np.stack(rows)
+
+
+@functools.lru_cache(maxsize=8)
+def _margin_function(soil: Soil, wheel: Wheel) -> ca.Function:
+    h0, s, a = ca.SX.sym("sinkage"), ca.SX.sym("slip_ratio"), ca.SX.sym("a")
+    sep = soil_separation(wheel, h0, a, EXACT, trench_model="reference")
+    rem = grouser_removal(soil, wheel, sep, s, a, EXACT, trench_model="reference")
+    pre = pre_deposition(soil, wheel, h0, a, sep, rem, EXACT)
+    return ca.Function("pointed_margins", [h0, s, a], [pre["pt_depth_margin"], pre["pt_pile_margin"]])
+
+
+def pointed_flat_margin(soil: Soil, wheel: Wheel, *, sinkage, slip_ratio, slip_angle) -> np.ndarray:
+    """``reference`` reading: distance [m] to its pointed/flat switch (a jump of the exact model).
+
+    min(|h0 - d|, distance of a peak outside its pile) with d the depth of eqs. 5-7 as printed
+    (:func:`dynamics.trench_reference.pre_deposition`); the smooth variant blends across it, so
+    its deviation from the exact model is largest within ~1 mm of it. Inputs broadcast (SI).
+    """
+    h0, s, beta = np.broadcast_arrays(*(np.atleast_1d(np.asarray(v, float)) for v in (sinkage, slip_ratio, slip_angle)))
+    depth_m, pile_m = (np.array(v).ravel() for v in _margin_function(soil, wheel).map(h0.size)(
+        h0.reshape(1, -1), s.reshape(1, -1), np.abs(beta).reshape(1, -1)))
+    return np.minimum(np.abs(depth_m), np.where(pile_m < 0, -pile_m, np.inf))
 
 
 def sinkage_for_load(soil: Soil, wheel: Wheel, load: float, slip_ratio: float, slip_angle: float, *,
@@ -252,7 +339,7 @@ def sinkage_for_load(soil: Soil, wheel: Wheel, load: float, slip_ratio: float, s
 
 
 def evaluate_trench(soil: Soil, wheel: Wheel, *, sinkage, slip_ratio, slip_angle, y_grid,
-                    ops: Ops = EXACT) -> dict[str, np.ndarray]:
+                    ops: Ops = EXACT, trench_model: str = DEFAULT_TRENCH_MODEL) -> dict[str, np.ndarray]:
     """Batched evaluation through ``trench_function(...).map(N)``.
 
     Inputs broadcast to a common length N (scalars or 1-D arrays, SI). Returns
@@ -268,14 +355,14 @@ def evaluate_trench(soil: Soil, wheel: Wheel, *, sinkage, slip_ratio, slip_angle
             _check_inputs(wheel, **{"sinkage": 0.5 * wheel.radius, "slip_ratio": 0.0, "slip_angle": 0.0,
                                     name: float(v)})
     n = h0.size
-    fn = trench_function(soil, wheel, tuple(float(v) for v in np.ravel(y_grid)), ops=ops)
+    fn = trench_function(soil, wheel, tuple(float(v) for v in np.ravel(y_grid)), ops=ops, trench_model=trench_model)
     res = fn.map(n)(sinkage=h0.reshape(1, -1), slip_ratio=s.reshape(1, -1), slip_angle=beta.reshape(1, -1))
     out = {k: np.array(res[k]).T for k in ("z", "y_vertices", "z_vertices")}
     out.update({k: np.array(res[k]).ravel() for k in TRENCH_FEATURES})
     return out
 
 
-__all__ = ["TRENCH_FEATURES", "K", "STEP_MIN_HEIGHT", "SHAPE_TOL", "PROFILE_JSON_KEYS", "trench_section",
+__all__ = ["TRENCH_FEATURES", "TRENCH_MODELS", "DEFAULT_TRENCH_MODEL", "UnknownTrenchModel", "check_trench_model", "K", "STEP_MIN_HEIGHT", "SHAPE_TOL", "PROFILE_JSON_KEYS", "trench_section",
            "profile_on_grid", "trench_function", "TrenchProfile", "trench_profile", "classify_shape",
-           "sinkage_for_load",
+           "sinkage_for_load", "slip_angle_switches", "pointed_flat_margin",
            "evaluate_trench"]

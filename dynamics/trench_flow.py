@@ -1,5 +1,11 @@
 """Soil-flow phases of the trench model (Pavlov & Johnson, ICRA 2019, Sec. II-B, eqs. 1-7, Fig. 4).
 
+Two readings of the text share phases 1-2 (:func:`soil_separation`,
+:func:`grouser_removal`, with a ``trench_model`` switch where they differ):
+``"paper"`` (this module's phases 3-4, our own reading of the text, below) and
+``"reference"`` (:mod:`dynamics.trench_reference`, the choices of the authors'
+validated implementation, found from its output). ``"reference"`` is the default.
+
 Each phase is a function of CasADi expressions written once against an
 :class:`~dynamics.branching.Ops`, so the exact variant (the paper's branches)
 and the smooth variant (C2 blends) are the same code. All functions take the
@@ -10,7 +16,7 @@ Frame: y lateral [m], positive to the right of the direction of travel, 0 at
 the centre of the wheel's footprint; z up [m], 0 = undisturbed surface.
 ``T = tan(phi)`` with ``phi`` the angle of repose (``soil.friction_angle``).
 
-Readings chosen where the paper is ambiguous (all conserve area exactly):
+Readings of the ``"paper"`` model where the text is ambiguous (all conserve area exactly):
 
 * Regimes: *low* beta < 10 deg, *high* tan(beta) > b / (2 sqrt(2 r h0 - h0^2))
   (the front and rear corners align), *intermediate* otherwise; the soil is split
@@ -53,11 +59,15 @@ import math
 import casadi as ca
 
 from .branching import Ops
-from .kinematics import spin_ratio
+from .kinematics import MIN_SPIN_RATIO, spin_ratio
 
 #: Regime boundaries of the soil split [rad] (Sec. II-B-1).
 LOW_ANGLE = 10.0 * math.pi / 180.0
 HIGH_SPLIT_ANGLE = 80.0 * math.pi / 180.0
+
+#: The readings of the trench model: the authors' implementation (default) and ours of the text.
+TRENCH_MODELS = ("reference", "paper")
+DEFAULT_TRENCH_MODEL = "reference"
 
 #: Smooth-variant blend widths (divided by the sharpness): angles [rad], lengths [m], areas [m^2].
 ANGLE_WIDTH = 0.02
@@ -83,40 +93,56 @@ def where_all(ops: Ops, cond, a: tuple, b: tuple, width: float) -> tuple:
 
 # -- phase 1: soil separation ------------------------------------------------------
 
-def soil_separation(wheel, sinkage, a, ops: Ops) -> dict:
+def soil_separation(wheel, sinkage, a, ops: Ops, *, trench_model: str) -> dict:
     """Projected wheel area and its split into left and right piles (eqs. 1-2, Fig. 4a-b).
 
-    A_el = sin(beta) (r^2 acos((r - h0) / r) - (r - h0) sqrt(2 r h0 - h0^2)):
-    the wheel's circular side segment of depth h0 seen along the direction of
-    travel (squeezed by sin beta), beyond the h0 x b cos(beta) rectangle of its
-    tread; so w = b cos(beta) + 2 sin(beta) sqrt(2 r h0 - h0^2) (eq. 7) is the
-    width at the surface. Valid for h0 <= r.
+    The projection is the h0 x b cos(beta) rectangle of the tread plus the
+    wheel's side face beyond it, of width ``w - b cos(beta)`` at the surface with
+    w = b cos(beta) + 2 sin(beta) sqrt(2 r h0 - h0^2) (eq. 7). Eq. 1's A_el:
+
+    * ``paper``: sin(beta) (r^2 acos((r - h0) / r) - (r - h0) sqrt(2 r h0 - h0^2)),
+      the circular side segment of depth h0 squeezed by sin(beta);
+    * ``reference``: each of the two side regions a parabolic segment of area
+      (w - b cos beta) h0 / 3, so A_el = 2 (w - b cos beta) h0 / 3 (the authors'
+      implementation; reproduces its A_tot on the 75-case grid to 5e-12 m^2).
+
+    Split (eq. 2): even below 10 deg and above 80 deg (both readings) and, in
+    the ``reference`` reading, also whenever A_el <= h0 b cos(beta) (the side
+    regions no larger than the central rectangle; e.g. h0 = 15 mm, beta = 45 deg
+    splits evenly, h0 = 25 mm, beta = 45 deg does not); otherwise the left pile
+    gets A_el and the right pile the rectangle (wheel turned right). Valid for h0 <= r.
 
     Returns areas [m^2] ``A_el``, ``A_rect``, ``A_tot`` (eq. 1), ``A_L1``, ``A_R1``
-    (eq. 2, even split below 10 and above 80 deg), lengths [m] ``w`` and
-    ``half_chord`` = sqrt(2 r h0 - h0^2), and the regime weights ``low``, ``even``.
+    (eq. 2), lengths [m] ``w`` and ``half_chord`` = sqrt(2 r h0 - h0^2), and the
+    regime weights ``low``, ``even``, ``wide`` (beta > 80 deg).
     """
     r, b = wheel.radius, wheel.width
     h0 = sinkage
     half_chord = sqrt_pos(2 * r * h0 - h0 * h0, ops, 1e-5)
-    # The clip only keeps a solver's trial sinkage outside (0, 2r) finite (no effect inside).
-    cos_entry = ops.clip((r - h0) / r, -1 + 1e-9, 1 - 1e-9, 1e-4)
-    segment = r * r * ca.acos(cos_entry) - (r - h0) * half_chord
-    a_el = ca.sin(a) * segment
-    a_rect = h0 * b * ca.cos(a)
-    a_tot = a_el + a_rect  # eq. 1
     w = b * ca.cos(a) + 2 * ca.sin(a) * half_chord
+    a_rect = h0 * b * ca.cos(a)
     low = ops.step(LOW_ANGLE - a, ANGLE_WIDTH)
-    even = low + ops.step(a - HIGH_SPLIT_ANGLE, ANGLE_WIDTH)
+    wide = ops.step(a - HIGH_SPLIT_ANGLE, ANGLE_WIDTH)
+    even = low + wide
+    if trench_model == "paper":
+        # The clip only keeps a solver's trial sinkage outside (0, 2r) finite (no effect inside).
+        cos_entry = ops.clip((r - h0) / r, -1 + 1e-9, 1 - 1e-9, 1e-4)
+        segment = r * r * ca.acos(cos_entry) - (r - h0) * half_chord
+        a_el = ca.sin(a) * segment
+    else:
+        a_el = 2 * (w - b * ca.cos(a)) * h0 / 3
+        # even also when the side regions are no larger than the rectangle (between 10 and 80 deg)
+        even = even + (1 - even) * ops.step(a_rect - a_el, AREA_WIDTH)
+    a_tot = a_el + a_rect  # eq. 1
     a_l1 = even * a_tot / 2 + (1 - even) * a_el  # eq. 2
     a_r1 = even * a_tot / 2 + (1 - even) * a_rect
     return dict(A_el=a_el, A_rect=a_rect, A_tot=a_tot, A_L1=a_l1, A_R1=a_r1, w=w,
-                half_chord=half_chord, low=low, even=even)
+                half_chord=half_chord, low=low, even=even, wide=wide)
 
 
 # -- phase 2: grouser soil removal ------------------------------------------------
 
-def grouser_removal(soil, wheel, sep: dict, slip_ratio, a, ops: Ops) -> dict:
+def grouser_removal(soil, wheel, sep: dict, slip_ratio, a, ops: Ops, *, trench_model: str) -> dict:
     """Soil carried by the grousers and the piles left beside the wheel (eqs. 3-4, Fig. 4c).
 
     A_rot = zeta h_g b r omega / v (eq. 3 with omega in rad/s; r omega / v =
@@ -125,11 +151,15 @@ def grouser_removal(soil, wheel, sep: dict, slip_ratio, a, ops: Ops) -> dict:
     (drawn from the right pile, the direction of rotation). At high angles it
     joins the left pile (A_L2 = A_L1 + A_rot); otherwise it is set aside
     (``A_aside``) for phase 4. Pile heights: h = sqrt(2 A tan(phi)) (eq. 4).
+    The ``reference`` reading takes r omega / v without the floor that keeps the
+    wheel model's divisions finite: a locked wheel (s = -1) carries no soil
+    (the data's omega = 0 at s = -1), which decides its shape class.
+    ``A_rot_free`` is the unbounded eq. 3 value.
     """
     b = wheel.width
     tan_phi = math.tan(soil.friction_angle)
     low = sep["low"]
-    rho = spin_ratio(slip_ratio, ops)
+    rho = spin_ratio(slip_ratio, ops, floor=MIN_SPIN_RATIO if trench_model == "paper" else 0.0)
     a_rot_free = wheel.grouser_fill * wheel.grouser_height * b * rho
     bound = low * sep["A_tot"] + (1 - low) * sep["A_R1"]
     a_rot = ops.min(a_rot_free, bound, AREA_WIDTH)
@@ -140,8 +170,36 @@ def grouser_removal(soil, wheel, sep: dict, slip_ratio, a, ops: Ops) -> dict:
     a_r2 = sep["A_R1"] - low * a_rot / 2 - (1 - low) * a_rot
     h_l2 = sqrt_pos(2 * a_l2 * tan_phi, ops, 1e-4)  # eq. 4
     h_r2 = sqrt_pos(2 * a_r2 * tan_phi, ops, 1e-4)
-    return dict(A_rot=a_rot, A_L2=a_l2, A_R2=a_r2, A_aside=a_rot - to_left,
+    return dict(A_rot=a_rot, A_rot_free=a_rot_free, A_L2=a_l2, A_R2=a_r2, A_aside=a_rot - to_left,
                 h_L2=h_l2, h_R2=h_r2, high=high)
+
+
+def peaks_within_piles(ops: Ops, normal: tuple, one_fixed, both_fixed, h_l2, h_r2) -> tuple:
+    """Keep each final peak in [0, h_2] of its pile ("only inward flow": a pile can only shrink).
+
+    ``normal`` = (d, h_L3, h_R3, u) solves the equations with both peaks free;
+    ``one_fixed(c)`` returns (d, the other peak, u) with one peak held at c (the
+    equation that placed the trench, eq. 7, dropped); ``both_fixed(c_L, c_R)``
+    returns (d, c_L, c_R, u). Selects the case: both inside, the side that
+    breaks its bound more held on it, or both held.
+    """
+    L = LENGTH_WIDTH
+
+    def bound(h, h2):
+        """(violation < 0 if h is outside [0, h2], the bound it broke)."""
+        return ops.min(h, h2 - h, L), ops.where(h, h2, 0 * h, L)
+
+    d_n, hl_n, hr_n, u_n = normal
+    viol_r, c_r = bound(hr_n, h_r2)
+    viol_l, c_l = bound(hl_n, h_l2)
+    d_r, hl_r, u_r = one_fixed(c_r)  # right peak fixed
+    d_l, hr_l, u_l = one_fixed(c_l)
+    viol_rl, c_rl = bound(hl_r, h_l2)
+    viol_lr, c_lr = bound(hr_l, h_r2)
+    right = where_all(ops, viol_rl, (d_r, hl_r, c_r, u_r), both_fixed(c_rl, c_r), L)
+    left = where_all(ops, viol_lr, (d_l, c_l, hr_l, u_l), both_fixed(c_l, c_lr), L)
+    other = where_all(ops, viol_l - viol_r, right, left, L)  # the side that breaks its bound more
+    return where_all(ops, ops.min(viol_r, viol_l, L), normal, other, L)
 
 
 # -- phase 3: inward flow ---------------------------------------------------------
@@ -189,10 +247,6 @@ def inward_flow(soil, wheel, sinkage, a, sep: dict, rem: dict, ops: Ops) -> dict
     S = 2 * P - Q
     L = LENGTH_WIDTH
 
-    def bound(h, h2):
-        """(violation < 0 if h is outside [0, h2], the bound it broke)."""
-        return ops.min(h, h2 - h, L), ops.where(h, h2, 0 * h, L)
-
     def pointed_one_fixed(c):
         pc = ops.max(P - c, 1e-9, 1e-9)
         d = (pc * pc + at + c * c) / (2 * pc)
@@ -203,18 +257,7 @@ def inward_flow(soil, wheel, sinkage, a, sep: dict, rem: dict, ops: Ops) -> dict
         return h, 2 * P - 2 * c - 2 * h0 - 2 * h
 
     def solve(normal, one_fixed, both_fixed):
-        """Select the case: eq. 7 holds, one peak on its bound, or both (see the docstring)."""
-        d_n, hl_n, hr_n, u_n = normal
-        viol_r, c_r = bound(hr_n, h_r2)
-        viol_l, c_l = bound(hl_n, h_l2)
-        d_r, hl_r, u_r = one_fixed(c_r)  # right peak fixed
-        d_l, hr_l, u_l = one_fixed(c_l)
-        viol_rl, c_rl = bound(hl_r, h_l2)
-        viol_lr, c_lr = bound(hr_l, h_r2)
-        right = where_all(ops, viol_rl, (d_r, hl_r, c_r, u_r), both_fixed(c_rl, c_r), L)
-        left = where_all(ops, viol_lr, (d_l, c_l, hr_l, u_l), both_fixed(c_l, c_lr), L)
-        other = where_all(ops, viol_l - viol_r, right, left, L)  # the side that breaks its bound more
-        return where_all(ops, ops.min(viol_r, viol_l, L), normal, other, L)
+        return peaks_within_piles(ops, normal, one_fixed, both_fixed, h_l2, h_r2)
 
     zero = 0 * P
     # pointed bottom (eqs. 5-7)

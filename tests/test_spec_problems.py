@@ -54,16 +54,21 @@ def test_the_set_covers_the_issue_list():
     assert bad.constraints.enforce_traction and np.min(bad.target.z_array()) == pytest.approx(-0.025)
 
 
-def test_testbed_comment_a_12_mm_pointed_trench_is_out_of_reach_at_15_mm_sinkage():
-    """The testbed spec asks for a flat bottom because pointed ones at h0 = 15 mm are 14-15 mm deep."""
+@pytest.mark.parametrize("model", ["reference", "paper"])
+def test_testbed_comment_a_12_mm_pointed_trench_is_out_of_reach_at_15_mm_sinkage(model):
+    """The testbed spec asks for a flat bottom: at h0 = 15 mm pointed trenches are 14-15 mm deep (paper
+    reading, locked wheel only) or absent (reference reading: eqs. 5-7 as printed always exceed h0)."""
     soil, wheel = presets.soil("icra2019"), presets.wheel("k10-mini")
     s, b = np.meshgrid(np.linspace(-1.0, 0.95, 40), np.linspace(-90.0, 90.0, 61), indexing="ij")
     r = evaluate_trench(soil, wheel, sinkage=np.full(s.size, 0.015), slip_ratio=s.ravel(),
-                        slip_angle=b.ravel() * DEG, y_grid=tuple(np.linspace(-0.12, 0.12, 41)))
+                        slip_angle=b.ravel() * DEG, y_grid=tuple(np.linspace(-0.12, 0.12, 41)), trench_model=model)
     shapes = np.array([classify_shape(w, q) for w, q in zip(r["bottom_width"], r["step_width"])])
     pointed = shapes == "pointed"
-    assert pointed.any()
-    assert np.min(r["depth"][pointed]) > 0.0135  # no pointed trench near 12 mm
-    assert np.all(s.ravel()[pointed] < -0.9)  # only with a (nearly) locked wheel
+    if model == "paper":
+        assert pointed.any()
+        assert np.min(r["depth"][pointed]) > 0.0135  # no pointed trench near 12 mm
+        assert np.all(s.ravel()[pointed] < -0.9)  # only with a (nearly) locked wheel
+    else:
+        assert not pointed.any()
     flat12 = (shapes == "flat") & (np.abs(r["depth"] - 0.012) < 0.0005)
     assert flat12.any()  # while 12 mm flat bottoms exist

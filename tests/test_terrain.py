@@ -21,8 +21,10 @@ Y_GRID = np.linspace(-0.1, 0.1, 801)  # lateral grid of the tabulated section [m
 @pytest.fixture(scope="module")
 def section():
     """(TrenchProfile, (y_grid, dz)) for the test state, dz from dynamics.trench on Y_GRID."""
-    prof = trench_profile(SOIL, WHEEL, H0, S, BETA)
-    dz = evaluate_trench(SOIL, WHEEL, sinkage=H0, slip_ratio=S, slip_angle=BETA, y_grid=Y_GRID)["z"][0]
+    # the carving is under test, not the reading: the paper reading's section here is asymmetric
+    prof = trench_profile(SOIL, WHEEL, H0, S, BETA, trench_model="paper")
+    dz = evaluate_trench(SOIL, WHEEL, sinkage=H0, slip_ratio=S, slip_angle=BETA, y_grid=Y_GRID,
+                         trench_model="paper")["z"][0]
     return prof, (Y_GRID, dz)
 
 

@@ -1,4 +1,9 @@
-"""Trench cross-section model (seed paper Sec. II-B, eqs. 1-7): invariants, limits and the paper's shapes."""
+"""Trench cross-section model (seed paper Sec. II-B, eqs. 1-7): invariants, limits and the paper's shapes.
+
+The invariants (area, slopes, depth, symmetry, mirror, batching) are asserted on both readings
+(``reference`` and ``paper``); the regime, continuity and shape tests pin the ``paper`` reading
+(the ``reference`` one is checked against its implementation's output in test_trench_reference.py).
+"""
 
 from __future__ import annotations
 
@@ -10,11 +15,12 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from dynamics.errors import ParameterError
+from dynamics.errors import InputError, ParameterError
 from dynamics.params import DEG
 from dynamics.presets import soil, wheel
-from dynamics.trench import (K, PROFILE_JSON_KEYS, TRENCH_FEATURES, classify_shape, evaluate_trench,
-                             profile_on_grid, trench_function, trench_profile, trench_section)
+from dynamics.trench import (K, PROFILE_JSON_KEYS, TRENCH_FEATURES, TRENCH_MODELS, UnknownTrenchModel,
+                             classify_shape, evaluate_trench, profile_on_grid, trench_function, trench_profile,
+                             trench_section)
 
 SOIL, WHEEL = soil("icra2019"), wheel("k10-mini")
 TAN_PHI = math.tan(SOIL.friction_angle)
@@ -32,8 +38,12 @@ def high_angle_deg(h0: float) -> float:
     return math.degrees(math.atan2(WHEEL.width, 2 * math.sqrt(2 * WHEEL.radius * h0 - h0 * h0)))
 
 
-def profile(h0, s, beta_deg):
-    return trench_profile(SOIL, WHEEL, h0, s, beta_deg * DEG)
+def profile(h0, s, beta_deg, trench_model="paper"):
+    return trench_profile(SOIL, WHEEL, h0, s, beta_deg * DEG, trench_model=trench_model)
+
+
+def paper(**kw):
+    return evaluate_trench(SOIL, WHEEL, trench_model="paper", **kw)
 
 
 def test_function_outputs_are_the_contract():
@@ -47,12 +57,13 @@ def test_function_outputs_are_the_contract():
     assert set(profile(0.015, 0.5, 45).to_dict()) == set(PROFILE_JSON_KEYS)
 
 
+@pytest.mark.parametrize("model", TRENCH_MODELS)
 @settings(max_examples=80, deadline=None)
-@given(inputs)
-def test_invariants_exact(x):
+@given(x=inputs)
+def test_invariants_exact(model, x):
     """No compaction: net area 0; slopes <= repose; depth <= h0; ends on the surface."""
     h0, s, beta = x
-    p = profile(h0, s, beta)
+    p = profile(h0, s, beta, model)
     assert abs(p.net_area) <= 1e-12 * p.total_area
     assert p.z[0] == pytest.approx(0, abs=1e-15) and p.z[-1] == pytest.approx(0, abs=1e-15)
     assert np.all(np.diff(p.y) >= -1e-12)
@@ -64,10 +75,11 @@ def test_invariants_exact(x):
     assert p.width == pytest.approx(p.y[-1] - p.y[0])
 
 
-def test_net_area_of_the_sampled_profile_is_zero():
+@pytest.mark.parametrize("model", TRENCH_MODELS)
+def test_net_area_of_the_sampled_profile_is_zero(model):
     """profile_on_grid integrates to the same zero net area (independent of the polyline sum)."""
     res = evaluate_trench(SOIL, WHEEL, sinkage=[0.005, 0.015, 0.025], slip_ratio=[-0.5, 0.5, 0.9],
-                          slip_angle=np.array([0.0, 22.5, 67.5]) * DEG, y_grid=GRID)
+                          slip_angle=np.array([0.0, 22.5, 67.5]) * DEG, y_grid=GRID, trench_model=model)
     dy = GRID[1] - GRID[0]
     net = res["z"].sum(axis=1) * dy
     assert np.all(np.abs(net) <= 2e-3 * res["total_area"])
@@ -75,7 +87,8 @@ def test_net_area_of_the_sampled_profile_is_zero():
 
 
 def test_total_area_is_the_projected_wheel_area():
-    """eq. 1 against a brute-force projection of the wheel's lower surface along the travel direction."""
+    """eq. 1 (paper reading) against a brute-force projection of the wheel's lower surface along the
+    travel direction; the reference reading's parabolic side regions are within 6 % of it."""
     r, b = WHEEL.radius, WHEEL.width
     for h0, beta in [(0.01, 0.0), (0.015, 30.0), (0.02, 60.0), (0.012, 90.0)]:
         a = beta * DEG
@@ -88,6 +101,7 @@ def test_total_area_is_the_projected_wheel_area():
         np.maximum.at(env, np.clip(np.searchsorted(edges, y.ravel()), 0, len(edges) - 1), depth.ravel())
         area = env.sum() * (edges[1] - edges[0])
         assert profile(h0, 0.0, beta).total_area == pytest.approx(area, rel=0.02)
+        assert profile(h0, 0.0, beta, "reference").total_area == pytest.approx(area, rel=0.06)
         w = b * math.cos(a) + 2 * math.sin(a) * half
         assert y.max() - y.min() == pytest.approx(w, rel=1e-9)
 
@@ -104,19 +118,21 @@ def test_rotated_area_follows_eq3_and_its_bound():
     assert mid.rotated_area == pytest.approx(0.01 * WHEEL.width * math.cos(30 * DEG), rel=1e-12)
 
 
-@pytest.mark.parametrize("h0,s", [(0.005, 0.0), (0.015, 0.9), (0.025, -1.0), (0.01, 0.5)])
-def test_symmetric_at_zero_slip_angle(h0, s):
-    z = evaluate_trench(SOIL, WHEEL, sinkage=h0, slip_ratio=s, slip_angle=0.0, y_grid=GRID)["z"][0]
+@pytest.mark.parametrize("model", TRENCH_MODELS)
+@pytest.mark.parametrize("h0,s", [(0.005, 0.0), (0.015, 0.9), (0.025, -1.0), (0.01, 0.5), (0.015, -1.0)])
+def test_symmetric_at_zero_slip_angle(h0, s, model):
+    z = evaluate_trench(SOIL, WHEEL, sinkage=h0, slip_ratio=s, slip_angle=0.0, y_grid=GRID, trench_model=model)["z"][0]
     assert np.max(np.abs(z - z[::-1])) <= 1e-12
-    p = profile(h0, s, 0.0)
+    p = profile(h0, s, 0.0, model)
     assert p.pile_left == pytest.approx(p.pile_right, abs=1e-15)
     assert p.pile_left_y == pytest.approx(-p.pile_right_y, abs=1e-15)
 
 
-@pytest.mark.parametrize("beta", [5.0, 22.5, 45.0, 85.0])
-def test_negative_slip_angle_mirrors(beta):
+@pytest.mark.parametrize("model", TRENCH_MODELS)
+@pytest.mark.parametrize("beta", [5.0, 22.5, 45.0, 67.5, 85.0])
+def test_negative_slip_angle_mirrors(beta, model):
     res = evaluate_trench(SOIL, WHEEL, sinkage=0.015, slip_ratio=0.5, slip_angle=[beta * DEG, -beta * DEG],
-                          y_grid=GRID)
+                          y_grid=GRID, trench_model=model)
     assert np.max(np.abs(res["z"][0] - res["z"][1][::-1])) <= 1e-12
     assert res["pile_left"][0] == pytest.approx(res["pile_right"][1], abs=1e-15)
     assert res["pile_left_y"][0] == pytest.approx(-res["pile_right_y"][1], abs=1e-15)
@@ -159,19 +175,18 @@ def test_continuous_within_each_regime(h0):
     for lo, hi in _regimes(h0):
         for s in (-0.9, 0.0, 0.6, 0.95):
             def f(beta):
-                return evaluate_trench(SOIL, WHEEL, sinkage=h0, slip_ratio=s, slip_angle=beta * DEG, y_grid=())
+                return paper(sinkage=h0, slip_ratio=s, slip_angle=beta * DEG, y_grid=())
             assert not jumps(f, np.linspace(lo, hi, 1000), tol), (lo, hi, s)
 
         def g(s):
-            return evaluate_trench(SOIL, WHEEL, sinkage=h0, slip_ratio=s, slip_angle=0.5 * (lo + hi) * DEG,
-                                   y_grid=())
+            return paper(sinkage=h0, slip_ratio=s, slip_angle=0.5 * (lo + hi) * DEG, y_grid=())
         assert not jumps(g, np.linspace(-1.0, 0.99, 1000), tol), (lo, hi)
 
 
 def test_jump_detector_sees_the_regime_switch():
     """The detector above is not blind: across 10 deg the piles jump (eq. 2 switches on)."""
     def f(beta):
-        return evaluate_trench(SOIL, WHEEL, sinkage=0.015, slip_ratio=0.5, slip_angle=beta * DEG, y_grid=())
+        return paper(sinkage=0.015, slip_ratio=0.5, slip_angle=beta * DEG, y_grid=())
     assert [k for k, *_ in jumps(f, np.linspace(5.0, 15.0, 1000), {"pile_left": 1e-6})] == ["pile_left"]
 
 
@@ -257,14 +272,15 @@ def test_classify_shape():
     assert classify_shape(1e-5, 0.0) == "pointed"
 
 
-def test_batched_matches_single():
+@pytest.mark.parametrize("model", TRENCH_MODELS)
+def test_batched_matches_single(model):
     h0 = np.array([0.005, 0.012, 0.02])
     s = np.array([-0.5, 0.0, 0.8])
     b = np.array([-30.0, 45.0, 15.0]) * DEG
-    res = evaluate_trench(SOIL, WHEEL, sinkage=h0, slip_ratio=s, slip_angle=b, y_grid=GRID)
+    res = evaluate_trench(SOIL, WHEEL, sinkage=h0, slip_ratio=s, slip_angle=b, y_grid=GRID, trench_model=model)
     assert res["z"].shape == (3, len(GRID)) and res["y_vertices"].shape == (3, K)
     for i in range(3):
-        p = trench_profile(SOIL, WHEEL, h0[i], s[i], b[i])
+        p = trench_profile(SOIL, WHEEL, h0[i], s[i], b[i], trench_model=model)
         assert res["depth"][i] == pytest.approx(p.depth, abs=1e-15)
         zi = np.interp(GRID, p.y, p.z, left=0.0, right=0.0)
         assert np.max(np.abs(res["z"][i] - zi)) <= 1e-9
@@ -285,8 +301,19 @@ def test_profile_on_grid_is_linear_interpolation():
     (dict(sinkage=0.01, slip_ratio=0.0, slip_angle=2.0), "slip_angle"),
 ])
 def test_bad_input_names_the_field(kw, field):
+    """One line naming the field (ParameterError is an InputError: exit 2 in the CLI)."""
     with pytest.raises(ParameterError, match=field):
         trench_profile(SOIL, WHEEL, **kw)
     with pytest.raises(ParameterError, match=field):
         evaluate_trench(SOIL, WHEEL, y_grid=(0.0,), **{k: [0.01 if k == "sinkage" else 0.0, v]
                                                         for k, v in kw.items()})
+
+
+def test_unknown_trench_model_is_one_input_error():
+    for call in (lambda: trench_profile(SOIL, WHEEL, 0.01, 0.0, 0.0, trench_model="text"),
+                 lambda: evaluate_trench(SOIL, WHEEL, sinkage=0.01, slip_ratio=0.0, slip_angle=0.0, y_grid=(),
+                                         trench_model="text"),
+                 lambda: trench_function(SOIL, WHEEL, (), trench_model="text")):
+        with pytest.raises(UnknownTrenchModel, match=r"^trench_model = 'text' is unknown: allowed reference, paper$"):
+            call()
+    assert issubclass(UnknownTrenchModel, InputError)

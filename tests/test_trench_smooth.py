@@ -1,4 +1,9 @@
-"""Smooth (C2) trench variant: deviation from the exact one, derivatives, convergence with sharpness."""
+"""Smooth (C2) trench variant: deviation from the exact one, derivatives, convergence with sharpness.
+
+Both readings (``reference``, ``paper``). The reference reading's exact model also jumps where its
+trench turns from pointed to flat (an implementation choice; not a slip-angle boundary), so its
+deviations are binned by that distance too (:func:`dynamics.trench.pointed_flat_margin`).
+"""
 
 from __future__ import annotations
 
@@ -11,8 +16,8 @@ import pytest
 from dynamics.branching import Ops
 from dynamics.params import DEG
 from dynamics.presets import soil, wheel
-from dynamics.trench import TRENCH_FEATURES, evaluate_trench, trench_section
-from dynamics.trench_flow import HIGH_SPLIT_ANGLE, LOW_ANGLE
+from dynamics.trench import (TRENCH_FEATURES, TRENCH_MODELS, evaluate_trench, pointed_flat_margin,
+                             slip_angle_switches, trench_section)
 from dynamics.polyline import profile_on_grid
 
 SOIL, WHEEL = soil("icra2019"), wheel("k10-mini")
@@ -20,72 +25,95 @@ GRID = np.linspace(-0.2, 0.2, 801)
 SMOOTH = Ops.smooth(1.0)
 
 
-def boundary_distance_deg(h0, beta):
-    """Distance of |beta| to the nearest slip-angle regime boundary (10, 80 deg, corners aligned)."""
-    a = np.abs(beta)
-    high = np.arctan2(WHEEL.width, 2 * np.sqrt(2 * WHEEL.radius * h0 - h0 * h0))
-    return np.min(np.abs(np.stack([a - LOW_ANGLE, a - HIGH_SPLIT_ANGLE, a - high])), axis=0) / DEG
+def boundary_distance_deg(h0, beta, model):
+    """Distance of |beta| to the nearest slip-angle regime boundary (10, 80 deg, corners aligned; reference:
+    also the even split by area)."""
+    return np.min(np.abs(np.abs(beta) - slip_angle_switches(WHEEL, h0, model)), axis=0) / DEG
 
 
-def mean_abs_dz(h0, s, beta, ops):
+def mean_abs_dz(h0, s, beta, ops, model):
     """Mean |z_smooth - z_exact| [m] over the exact profile's disturbed width (Table I wheel)."""
-    ex = evaluate_trench(SOIL, WHEEL, sinkage=h0, slip_ratio=s, slip_angle=beta, y_grid=GRID)
-    sm = evaluate_trench(SOIL, WHEEL, sinkage=h0, slip_ratio=s, slip_angle=beta, y_grid=GRID, ops=ops)
+    kw = dict(sinkage=h0, slip_ratio=s, slip_angle=beta, y_grid=GRID, trench_model=model)
+    ex = evaluate_trench(SOIL, WHEEL, **kw)
+    sm = evaluate_trench(SOIL, WHEEL, ops=ops, **kw)
     inside = (GRID >= ex["y_vertices"][:, :1]) & (GRID <= ex["y_vertices"][:, -1:])
     return (np.abs(sm["z"] - ex["z"]) * inside).sum(axis=1) / inside.sum(axis=1)
 
 
-@pytest.fixture(scope="module")
-def sample():
+#: Bounds [m] on the mean |dz| by bin: (max, mean), from the measured values (docs/trench.md) with margin.
+BOUNDS = {
+    "paper": {"far": (0.3e-3, 0.02e-3), "near": (2.5e-3, 0.4e-3), "at": (6e-3, 2e-3)},
+    "reference": {"far": (0.3e-3, 0.02e-3), "near": (2.5e-3, 0.4e-3), "at": (6e-3, 2e-3), "flat": (6e-3, 1e-3)},
+}
+
+
+@pytest.fixture(scope="module", params=TRENCH_MODELS)
+def sample(request):
+    model = request.param
     rng = np.random.default_rng(3)
     n = 1500
     h0 = rng.uniform(0.005, 0.025, n)
     s = rng.uniform(-1.0, 0.95, n)
     beta = rng.uniform(-90.0, 90.0, n) * DEG
-    return h0, s, beta, boundary_distance_deg(h0, beta), mean_abs_dz(h0, s, beta, SMOOTH)
+    # distance to the pointed/flat jump [m] (the paper reading's switch there is continuous)
+    margin = (pointed_flat_margin(SOIL, WHEEL, sinkage=h0, slip_ratio=s, slip_angle=beta) if model == "reference"
+              else np.full(n, np.inf))
+    return (model, h0, s, beta, boundary_distance_deg(h0, beta, model), margin,
+            mean_abs_dz(h0, s, beta, SMOOTH, model))
 
 
 def test_deviation_away_from_regime_boundaries(sample):
-    """Issue item 3: <= 0.3 mm mean |dz| away from the regime boundaries (measured: mean 0.005, max 0.12)."""
-    *_, dist, dev = sample
-    far = dist >= 3.0
-    assert far.sum() > 1000
-    assert dev[far].max() <= 0.3e-3
-    assert dev[far].mean() <= 0.02e-3
+    """Issue 3 item 3: <= 0.3 mm mean |dz| away from the switches (measured, both readings: mean 0.005,
+    max 0.12 mm)."""
+    model, *_, dist, margin, dev = sample
+    far = (dist >= 3.0) & (margin >= 1e-3)
+    assert far.sum() > 900
+    top, mean = BOUNDS[model]["far"]
+    assert dev[far].max() <= top and dev[far].mean() <= mean
 
 
 def test_deviation_near_regime_boundaries(sample):
     """Near a boundary the exact profile jumps (eq. 2 switches on); the blend deviates within bounds."""
-    *_, dist, dev = sample
-    near = (dist >= 1.0) & (dist < 3.0)
-    at = dist < 1.0
-    assert dev[near].max() <= 2.5e-3 and dev[near].mean() <= 0.4e-3
-    assert dev[at].max() <= 6e-3 and dev[at].mean() <= 2e-3
+    model, *_, dist, margin, dev = sample
+    for name, sel in (("near", (dist >= 1.0) & (dist < 3.0) & (margin >= 1e-3)),
+                      ("at", (dist < 1.0) & (margin >= 1e-3)), ("flat", margin < 1e-3)):
+        if name in BOUNDS[model]:
+            top, mean = BOUNDS[model][name]
+            assert sel.sum() > 50 and dev[sel].max() <= top and dev[sel].mean() <= mean, name
 
 
-def test_smooth_converges_to_exact_with_sharpness():
+@pytest.mark.parametrize("model", TRENCH_MODELS)
+def test_smooth_converges_to_exact_with_sharpness(model):
     h0, s = np.full(3, 0.015), np.array([0.5, 0.0, 0.9])
     beta = np.array([11.0, 36.5, 79.0]) * DEG  # 1 deg or less from a boundary
-    devs = [mean_abs_dz(h0, s, beta, Ops.smooth(k)).max() for k in (1.0, 4.0, 16.0)]
+    devs = [mean_abs_dz(h0, s, beta, Ops.smooth(k), model).max() for k in (1.0, 4.0, 16.0)]
     assert devs[0] > devs[1] > devs[2]
     assert devs[2] <= 0.05e-3
 
 
+#: Smooth reference reading: the vertices may step back by up to this [m] where unused branches blend
+#: (measured 0.014 mm on the sample; profile_on_grid is exact for any vertex order).
+BACKSTEP = {"paper": 1e-12, "reference": 0.05e-3}
+#: Net area / A_tot of the smooth variant (measured: paper 1.3 %, reference 2.7 %, near the switches).
+NET_AREA = {"paper": 0.02, "reference": 0.035}
+
+
 def test_smooth_keeps_the_invariants(sample):
-    h0, s, beta, *_ = sample
-    res = evaluate_trench(SOIL, WHEEL, sinkage=h0, slip_ratio=s, slip_angle=beta, y_grid=(), ops=SMOOTH)
+    model, h0, s, beta, *_ = sample
+    res = evaluate_trench(SOIL, WHEEL, sinkage=h0, slip_ratio=s, slip_angle=beta, y_grid=(), ops=SMOOTH,
+                          trench_model=model)
     assert np.all(np.isfinite(res["y_vertices"])) and np.all(np.isfinite(res["z_vertices"]))
-    assert np.all(np.diff(res["y_vertices"], axis=1) >= -1e-12)  # still a polyline, y non-decreasing
-    assert np.max(np.abs(res["net_area"]) / res["total_area"]) <= 0.02
+    assert np.all(np.diff(res["y_vertices"], axis=1) >= -BACKSTEP[model])  # still a polyline
+    assert np.max(np.abs(res["net_area"]) / res["total_area"]) <= NET_AREA[model]
     assert np.all(res["depth"] <= h0 + 0.3e-3)
-    slopes = np.diff(res["z_vertices"], axis=1) / np.maximum(np.diff(res["y_vertices"], axis=1), 1e-6)
-    assert np.max(np.abs(slopes)) <= math.tan(SOIL.friction_angle) * 1.001
+    dy, dz = np.diff(res["y_vertices"], axis=1), np.diff(res["z_vertices"], axis=1)
+    assert np.all(np.abs(dz) <= math.tan(SOIL.friction_angle) * 1.001 * np.maximum(np.abs(dy), 1e-6))
 
 
-@pytest.fixture(scope="module")
-def derivative_functions():
+@pytest.fixture(scope="module", params=TRENCH_MODELS)
+def derivative_functions(request):
     x = ca.SX.sym("x", 3)  # sinkage, slip ratio, slip angle
-    sec = trench_section(SOIL, WHEEL, x[0], x[1], x[2], ops=SMOOTH)
+    sec = trench_section(SOIL, WHEEL, x[0], x[1], x[2], ops=SMOOTH, trench_model=request.param)
     grid = ca.DM(np.linspace(-0.12, 0.12, 25))
     out = ca.vertcat(profile_on_grid(sec["y_vertices"], sec["z_vertices"], grid, ops=SMOOTH),
                      *[sec[k] for k in TRENCH_FEATURES])
