@@ -51,7 +51,7 @@ def stage_key(problem: Problem, *, exact: bool, model: str | None = None, weight
         soil=problem.soil, rover=problem.rover, trenching=problem.trenching_wheel,
         y=tuple(float(v) for v in y), model=model or problem.solver.model,
         sharpness=None if exact else float(problem.solver.sharpness), slip_sinkage=problem.slip_sinkage,
-        load_model=problem.load_model,
+        load_model=problem.load_model, trench_model=problem.trench_model,
     )
 
 

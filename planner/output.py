@@ -13,10 +13,12 @@ import csv
 import io
 import json
 import math
+import dataclasses
 from dataclasses import fields
 from pathlib import Path
 
 from dynamics.errors import InputError
+from dynamics.trench import check_trench_model
 from planner.io import atomic_write_json, atomic_write_text, check_output_dir, remove_file
 from planner.result import Result, ResultDataError, Station
 
@@ -90,7 +92,7 @@ def summary_line(result: Result) -> str:
 
 
 def solve_spec_file(spec_path: str | Path, out_dir: str | Path, *, progress: bool = False,
-                    plots: bool = True, solve=None) -> tuple[Result, dict[str, Path]]:
+                    plots: bool = True, solve=None, trench_model: str | None = None) -> tuple[Result, dict[str, Path]]:
     """Load a YAML spec, solve it, write result.json, schedule.csv and (``plots``) the PNGs into ``out_dir``.
 
     The one library call behind ``trenchplan solve`` and each problem of
@@ -99,12 +101,15 @@ def solve_spec_file(spec_path: str | Path, out_dir: str | Path, *, progress: boo
     (:class:`planner.spec.SpecError`) fail before any work; result.json is
     written last (:func:`write_result`). ``solve(problem, progress=...) -> Result``
     replaces :func:`planner.schedule.solve` (the batch passes one that keeps a
-    built :class:`planner.schedule.ScheduleSolver` per structure).
+    built :class:`planner.schedule.ScheduleSolver` per structure). ``trench_model``
+    (``"reference"`` or ``"paper"``) overrides the spec's.
     """
     from planner.spec import load_problem
 
     check_output_dir(out_dir)
     problem = load_problem(spec_path)  # bad input fails here, before the solver is even imported
+    if trench_model is not None:
+        problem = dataclasses.replace(problem, trench_model=check_trench_model(trench_model))
     if solve is None:
         from planner.schedule import solve
 

@@ -17,6 +17,7 @@ import numpy as np
 
 from dynamics.params import Rover, Soil
 from dynamics.rover import WHEEL_POSITIONS
+from dynamics.trench import DEFAULT_TRENCH_MODEL, TRENCH_MODELS
 
 LOAD_MODELS: tuple[str, ...] = ("static", "free-pivot")
 
@@ -172,6 +173,9 @@ class Problem:
         moment equilibrium about its unactuated pivot, so the rocker moment
         moves +-M / wheelbase between its wheels
         (:func:`dynamics.rover.free_pivot_loads`; needs ``sinkage_mode == "load"``).
+    trench_model : "reference" or "paper"
+        The reading of the trench model the NLP plans on and the schedule is
+        verified on (:mod:`dynamics.trench`; default the authors' implementation).
     solver : SolverOptions
     description : str
         The spec's comment on what it shows.
@@ -190,6 +194,7 @@ class Problem:
     fixed_sinkage: float | None = None
     slip_sinkage: bool = False
     load_model: Literal["static", "free-pivot"] = "static"
+    trench_model: Literal["reference", "paper"] = DEFAULT_TRENCH_MODEL
     solver: SolverOptions = field(default_factory=SolverOptions)
     description: str = ""
 
@@ -198,6 +203,8 @@ class Problem:
             raise ValueError(f"trenching_wheel = {self.trenching_wheel!r}: allowed {', '.join(WHEEL_POSITIONS)}")
         if self.load_model not in LOAD_MODELS:
             raise ValueError(f"load_model = {self.load_model!r}: allowed {', '.join(LOAD_MODELS)}")
+        if self.trench_model not in TRENCH_MODELS:
+            raise ValueError(f"trench_model = {self.trench_model!r}: allowed {', '.join(TRENCH_MODELS)}")
         if self.load_model == "free-pivot" and self.sinkage_mode != "load":
             raise ValueError("load_model 'free-pivot' needs sinkage_mode 'load' (a held wheel carries what it carries)")
         if self.sinkage_mode == "fixed" and self.fixed_sinkage is None:

@@ -15,7 +15,7 @@ import functools
 import math
 import re
 from dataclasses import asdict, dataclass, field, fields
-from typing import Any
+from typing import Any, Literal
 
 from typing_extensions import TypedDict  # pydantic needs it on Python < 3.12
 
@@ -175,6 +175,9 @@ class Result:
     profiles: Profiles
     problem: ProblemView | None = None
     warm_start: WarmStart | None = None
+    #: The reading of the trench model planned on and verified on (dynamics.trench). A result.json
+    #: without the key was written before readings existed: the paper reading was the only one then.
+    trench_model: Literal["reference", "paper"] = "paper"
 
     def __post_init__(self) -> None:
         if self.status not in STATUSES:
@@ -201,6 +204,7 @@ class Result:
             "wheel": dict(self.wheel),
             "rover": dict(self.rover),
             "trenching_wheel": self.trenching_wheel,
+            "trench_model": self.trench_model,
             "stations": [asdict(s) for s in self.stations],
             "profiles": asdict(self.profiles),
         }

@@ -54,7 +54,7 @@ def assemble_result(problem: Problem, status: str, message: str, u: np.ndarray |
         rover={k: v for k, v in problem.rover.to_dict().items() if k != "wheel"},
         trenching_wheel=problem.trenching_wheel, stations=stations,
         profiles=Profiles(y=y, target=target, achieved=achieved), problem=_plain(problem.to_dict()),
-        warm_start=warm)
+        warm_start=warm, trench_model=problem.trench_model)
 
 
 def _shape(bottom_width: float, step_width: float) -> str:

@@ -35,6 +35,7 @@ from dynamics.branching import SHARPNESS_MAX, SHARPNESS_MIN
 from dynamics.errors import InputError, ParameterError
 from dynamics.params import DEG, Rover, Soil, Wheel
 from dynamics.rover import WheelPosition
+from dynamics.trench import DEFAULT_TRENCH_MODEL
 from planner import targets as tg
 from planner.problem import (INF, WHEEL_POSITIONS, Constraints, Interval, Problem, SolverOptions, Target,
                              Weights)
@@ -489,6 +490,7 @@ class Spec(_Model):
     objective: ObjectiveSpec = ObjectiveSpec()
     sinkage: SinkageSpec = SinkageSpec()
     loads: Literal["static", "free-pivot"] = "static"
+    trench_model: Literal["reference", "paper"] = DEFAULT_TRENCH_MODEL
     solver: SolverSpec = SolverSpec()
 
     _source: str = PrivateAttr(default="<spec>")
@@ -535,6 +537,7 @@ class Spec(_Model):
             fixed_sinkage=self.sinkage.value,
             slip_sinkage=self.sinkage.slip_sinkage,
             load_model=self.loads,
+            trench_model=self.trench_model,
             solver=self.solver.build(),
             description=(self.description or self._comment).strip(),
         )

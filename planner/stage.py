@@ -77,6 +77,7 @@ class StageKey:
     sharpness: float | None       # None = exact
     slip_sinkage: bool
     load_model: str = "static"    # or "free-pivot" (planner.problem.Problem.load_model)
+    trench_model: str = tr.DEFAULT_TRENCH_MODEL  # or "paper" (planner.problem.Problem.trench_model)
 
     @property
     def free_pivot(self) -> bool:
@@ -207,7 +208,7 @@ def _station(key: StageKey, s_t, beta_t, s_d, h0: dict):
     loads = _role_loads(key, states, beta_t)
     forces = rv.rover_forces(soil, rover, key.trenching, states, beta_t, ops=ops,
                              loads=_by_position(key, loads) if key.free_pivot else None)
-    section = tr.trench_section(soil, w, st["t"]["sinkage"], s_t, beta_t, ops=ops)
+    section = tr.trench_section(soil, w, st["t"]["sinkage"], s_t, beta_t, ops=ops, trench_model=key.trench_model)
     z_grid = tr.profile_on_grid(section["y_vertices"], section["z_vertices"], ca.DM(key.y), ops=ops)
     power = sum(rv.wheel_power(states[p], s_t if p == key.trenching else s_d, w, 1.0, ops)
                 for p in rv.WHEEL_POSITIONS)

@@ -129,9 +129,9 @@ def fig6(out: Path) -> list[str]:
 
 def fig2(out: Path) -> list[str]:
     """Every shape of Figs. 2, 4 and 6 by the parameters that produce it (those of the tests)."""
-    cases = [
-        ("pointed", 0.025, 0.0, 75.0), ("flat at h0", 0.010, 0.0, 60.0), ("stepped", 0.015, 0.5, 22.5),
-        ("large step", 0.015, 0.9, 22.5), ("filled in (beta 0, high slip)", 0.015, 0.9, 0.0),
+    cases = [  # each shape of the reference reading, at states of the authors' grid where possible
+        ("pointed", 0.025, 0.0, 75.0), ("flat at h0", 0.015, 0.0, 45.0), ("step on the bottom", 0.005, 0.8, 45.0),
+        ("step into the far wall (pointed trench)", 0.025, 0.9, 22.5), ("filled in (beta 0, high slip)", 0.015, 0.9, 0.0),
         ("soil on one side", 0.015, 0.95, 85.0),
     ]
     fig, axes = plt.subplots(2, 3, figsize=(13, 5.5))

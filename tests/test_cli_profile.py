@@ -68,6 +68,7 @@ def test_text_output_and_png(capsys, tmp_path):
     (["--load", "-3"], "load"),
     (["--sinkage", "0.01", "--load", "10"], "not allowed with"),
     (["--sinkage", "0.01", "--smooth", "--sharpness", "0"], "sharpness"),
+    (["--sinkage", "0.01", "--trench-model", "text"], "--trench-model"),
 ])
 def test_bad_input_is_one_line_exit_2(capsys, args, field):
     argv = BASE + args
@@ -75,3 +76,18 @@ def test_bad_input_is_one_line_exit_2(capsys, args, field):
     code, out, err = run(capsys, *argv)
     assert code == 2 and out == ""
     assert field in err and len(err.strip().splitlines()) == 1 and "Traceback" not in err
+
+
+def test_trench_model_flag_selects_the_reading(capsys):
+    """Default reference; --trench-model paper gives the paper reading's profile (they differ here)."""
+    args = ["profile", "--sinkage", "0.015", "--slip", "0.5", "--slip-angle-deg", "22.5", "--json"]
+    outs = {}
+    for flag in ([], ["--trench-model", "reference"], ["--trench-model", "paper"]):
+        code, out, _ = run(capsys, *args, *flag)
+        assert code == 0
+        outs[tuple(flag)] = json.loads(out)
+    assert outs[()] == outs[("--trench-model", "reference")]
+    for model in ("reference", "paper"):
+        ref = trench_profile(soil("icra2019"), wheel("k10-mini"), 0.015, 0.5, 22.5 * DEG, trench_model=model)
+        assert outs[("--trench-model", model)]["depth"] == pytest.approx(ref.depth, abs=1e-15)
+    assert abs(outs[()]["depth"] - outs[("--trench-model", "paper")]["depth"]) > 1e-3

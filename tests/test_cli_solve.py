@@ -51,6 +51,7 @@ def test_solve_writes_result_schedule_and_figures(solved):
     code, out = solved
     data = json.loads((out / "result.json").read_text())
     assert data["status"] == "success" and data["success"] is True and code == 0, data["message"]
+    assert data["trench_model"] == "reference" == data["problem"]["trench_model"]  # the default reading
     for key in ("iterations", "return_status", "wall_time"):
         assert key in data["solver"]
     assert data["soil"]["name"] == "lunar" and data["wheel"]["name"] == "k10-mini"
@@ -154,3 +155,15 @@ def test_shipped_depth_ramp_schedule_follows_the_ramp_within_its_rate_limits(tmp
     assert np.polyfit(x, depth, 1)[0] > 0.005  # deepening along the trench [m/m]
     rate = np.abs(np.diff(result.column("s_t"))) / np.diff(result.column("t"))
     assert rate.max() <= 0.1 * (1 + 1e-3)  # rate_slip_ratio_t of the spec
+
+
+def test_trench_model_flag_overrides_the_spec_and_is_recorded(tmp_path):
+    """--trench-model paper on a spec that says reference: planned and verified on the paper reading."""
+    from planner.output import read_result
+
+    spec = tmp_path / "small.yaml"
+    spec.write_text(FEASIBLE.replace("solver: {multistart: 2}", "trench_model: reference\nsolver: {multistart: 1}"))
+    code = main(["solve", str(spec), "--out", str(tmp_path / "out"), "--no-plots", "--trench-model", "paper"])
+    data = json.loads((tmp_path / "out" / "result.json").read_text())
+    assert code == 0 and data["trench_model"] == "paper" == data["problem"]["trench_model"]
+    assert read_result(tmp_path / "out" / "result.json").trench_model == "paper"

@@ -146,6 +146,7 @@ def test_fixed_sinkage_testbed_spec():
     (lambda d: d["constraints"].update(enforce_traction="no"),
      "constraints.enforce_traction = 'no': expected true or false"),
     (lambda d: d.update(solver={"max_itr": 5}), "solver.max_itr = 5: unknown key; allowed: model, sharpness"),
+    (lambda d: d.update(trench_model="text"), "trench_model = 'text': allowed reference or paper"),
     (lambda d: d.update(target={"kind": "polyline", "points": [[0, 0], [-0.01, -0.01]]}),
      "target.points = [[0, 0], [-0.01, -0.01]]: y must increase strictly"),
     (lambda d: d.update(target={"kind": "ramp", "depth_start": 0.01, "depth_end": 0.02, "width": 0.05,
@@ -220,3 +221,16 @@ def test_any_out_of_range_value_names_its_path(case, side, excess):
         problem_of(d)
     assert str(info.value).startswith(f"problems/x.yaml: {where} = ")
     assert "allowed" in str(info.value)
+
+
+def test_trench_model_key_selects_the_reading_default_reference():
+    from dynamics.trench import DEFAULT_TRENCH_MODEL
+
+    assert problem_of(base()).trench_model == DEFAULT_TRENCH_MODEL == "reference"
+    d = base()
+    d["trench_model"] = "paper"
+    p = problem_of(d)
+    assert p.trench_model == "paper" and p.to_dict()["trench_model"] == "paper"
+    from planner.evaluation import stage_key
+
+    assert stage_key(p, exact=True).trench_model == "paper"  # the exact verification uses the chosen reading

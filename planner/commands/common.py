@@ -29,6 +29,15 @@ def add_wheel_state_arguments(p: argparse.ArgumentParser, *, slip_angle_required
                    help=f"sharpness of the smooth variant in [{SHARPNESS_MIN:g}, {SHARPNESS_MAX:g}] (default 1)")
 
 
+def add_trench_model_argument(p: argparse.ArgumentParser, default: str) -> None:
+    """--trench-model reference|paper (the reading of dynamics.trench); None when not given."""
+    from dynamics.trench import TRENCH_MODELS
+
+    p.add_argument("--trench-model", choices=TRENCH_MODELS, default=None,
+                   help=f"reading of the trench model: reference (the authors' implementation) or paper "
+                   f"(default {default})")
+
+
 def ops_from_args(args: argparse.Namespace, command: str):
     """The exact or smooth :class:`dynamics.branching.Ops` the arguments ask for."""
     from dynamics.branching import EXACT, Ops

@@ -10,7 +10,7 @@ from __future__ import annotations
 import argparse
 import json
 
-from planner.commands.common import add_wheel_state_arguments, ops_from_args
+from planner.commands.common import add_trench_model_argument, add_wheel_state_arguments, ops_from_args
 from planner.io import check_output_file
 
 #: File types ``--out`` may have (matplotlib writes them; the suffix picks the format).
@@ -21,12 +21,13 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     add_wheel_state_arguments(p, slip_angle_required=True)
     p.add_argument("--json", action="store_true", help="print the profile as JSON (SI)")
     p.add_argument("--out", metavar="FILE.png", help="draw the cross-section to this PNG (or .pdf, .svg)")
+    add_trench_model_argument(p, "reference")
 
 
 def run(args: argparse.Namespace) -> int:
     from dynamics.params import DEG
     from dynamics.presets import soil, wheel
-    from dynamics.trench import sinkage_for_load, trench_profile
+    from dynamics.trench import DEFAULT_TRENCH_MODEL, sinkage_for_load, trench_profile
 
     if args.out is not None:  # before any work
         check_output_file(args.out, "--out", FIGURE_SUFFIXES)
@@ -36,7 +37,8 @@ def run(args: argparse.Namespace) -> int:
     h0 = args.sinkage
     if h0 is None:
         h0 = sinkage_for_load(s, w, args.load, args.slip, beta, ops=ops)
-    prof = trench_profile(s, w, h0, args.slip, beta, ops=ops)
+    prof = trench_profile(s, w, h0, args.slip, beta, ops=ops,
+                          trench_model=args.trench_model or DEFAULT_TRENCH_MODEL)
     if args.out is not None:
         from planner.section_plot import save_cross_section
 

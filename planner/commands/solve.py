@@ -1,4 +1,8 @@
-"""``trenchplan solve SPEC.yaml --out DIR [--progress]``: solve a spec, write result.json, schedule.csv, PNGs.
+"""``trenchplan solve SPEC.yaml --out DIR [--progress] [--trench-model reference|paper]``: solve a spec, write
+result.json, schedule.csv, PNGs.
+
+``--trench-model`` overrides the spec's ``trench_model`` (default reference: the
+authors' implementation); result.json records the reading used.
 
 Exit status: 0 when the schedule is verified on the exact models
 (``status == "success"``), 1 when the solve ended otherwise (infeasible,
@@ -10,18 +14,22 @@ from __future__ import annotations
 
 import argparse
 
+from planner.commands.common import add_trench_model_argument
+
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("spec", help="YAML problem spec (see docs/planner_usage.md)")
     p.add_argument("--out", required=True, metavar="DIR", help="output folder (created if missing)")
     p.add_argument("--progress", action="store_true", help="show solver progress on stderr")
     p.add_argument("--no-plots", action="store_true", help="write result.json and schedule.csv only")
+    add_trench_model_argument(p, "the spec's trench_model, else reference")
 
 
 def run(args: argparse.Namespace) -> int:
     from planner.output import solve_spec_file, summary_line
 
-    result, paths = solve_spec_file(args.spec, args.out, progress=args.progress, plots=not args.no_plots)
+    result, paths = solve_spec_file(args.spec, args.out, progress=args.progress, plots=not args.no_plots,
+                                    trench_model=args.trench_model)
     print(summary_line(result))
     print(f"wrote {', '.join(str(p) for p in paths.values())}")
     return 0 if result.success else 1
