@@ -30,7 +30,8 @@ Backends
   One lane per worker thread, one problem in flight per lane (sent to the
   lane's worker), so a problem's time counts from its start; one over
   ``timeout`` is recorded and cancelled, and on the run's own LocalCluster its
-  worker is restarted (on a shared cluster it is left to finish).
+  worker process is ended (its nanny starts a new one); on a shared cluster it
+  is left to finish.
 
 Failures: a spec that does not validate, a solver exception, a dead worker or a
 timeout is recorded (status ``error`` / ``timeout`` with the one-line reason)
@@ -214,6 +215,13 @@ def cached_solve(problem, progress: bool = False, *, warm_start: bool = False):
     return result
 
 
+def warm_worker() -> None:
+    """Import the solver in a new worker process, so a problem's timeout does not count the imports."""
+    os.environ["OMP_NUM_THREADS"] = "1"
+    import planner.output  # noqa: F401
+    import planner.schedule  # noqa: F401
+
+
 def solve_job(job: Job, plots: bool = False, warm_start: bool = False) -> dict:
     """Solve one problem in this process, write its files and its record; return the record.
 
@@ -350,7 +358,8 @@ def run_local(jobs: list[Job], done: Callable[[dict], None], *, workers: int, ti
 
     ctx = multiprocessing.get_context("spawn")
     with _single_threaded_children():
-        pools = [ProcessPool(max_workers=1, max_tasks=max_tasks, context=ctx) for _ in range(workers)]
+        pools = [ProcessPool(max_workers=1, max_tasks=max_tasks, initializer=warm_worker, context=ctx)
+                 for _ in range(workers)]
     lanes = Lanes(jobs, workers)
     active: dict = {}  # future -> (lane, job)
 
@@ -452,6 +461,7 @@ def run_dask(jobs: list[Job], done: Callable[[dict], None], client, *, owned: bo
         info = client.scheduler_info(n_workers=-1)["workers"]
         return [addr for addr in sorted(info) for _ in range(max(int(info[addr].get("nthreads", 1)), 1))]
 
+    client.register_plugin(_warm_plugin_class()(), name="trenchplan-warm-worker")
     addrs = lane_workers()
     if not addrs:
         raise BatchError("trenchplan batch: the Dask cluster has no workers")
@@ -494,14 +504,38 @@ def run_dask(jobs: list[Job], done: Callable[[dict], None], client, *, owned: bo
                     done(_write(failure_record(job, "timeout", _timeout_message(timeout)), job))
                     hosts += [w for w, keys in running.items() if fut.key in keys]
                     free.append(lane)
-                if hosts:  # a running C call cannot be cancelled: restart the worker running it
-                    client.restart_workers(sorted(set(hosts)), raise_for_error=False)
+                if hosts:  # a running C call cannot be cancelled: end the worker process, its nanny starts a new one
+                    client.run(_exit_worker, workers=sorted(set(hosts)), wait=False)
                     addrs = lane_workers() or addrs
             for lane in free:
                 submit(lane)
     finally:
         for fut in active:
             fut.cancel()
+
+
+def _warm_plugin_class():
+    """A Dask WorkerPlugin class running :func:`warm_worker` (built on use: distributed is optional)."""
+    from distributed.diagnostics.plugin import WorkerPlugin
+
+    class WarmWorker(WorkerPlugin):
+        """Imports the solver on every worker, including those started after a timeout."""
+
+        def setup(self, worker):
+            warm_worker()
+
+    return WarmWorker
+
+
+async def _exit_worker() -> None:
+    """Run by ``Client.run`` in a Dask worker process that holds a timed-out problem: end it at once.
+
+    A coroutine, so that ``Client.run(..., wait=False)`` does not wait for an answer that never comes.
+
+    (``Client.restart_workers`` waits for the restarted workers under their old
+    addresses, which a LocalCluster's nannies do not keep.)
+    """
+    os._exit(1)
 
 
 # ---------------------------------------------------------------- the batch

@@ -168,7 +168,7 @@ def test_bad_spec_inside_a_batch_is_reported_and_the_rest_solve(tmp_path):
 def test_timeout_is_recorded_and_a_rerun_tries_again(tmp_path):
     spec = _write(tmp_path, "base.yaml", BASE)
     out = tmp_path / "out"
-    # the worker cannot even import the solver in 0.05 s: the problem is stopped and recorded
+    # no problem builds and solves in 0.05 s: it is stopped and recorded
     first = run_batch([spec], out, workers=1, timeout=0.05, progress=False, summary_plots=False)
     assert first.records[0]["status"] == "timeout" and "timeout of 0.05 s" in first.records[0]["message"]
     assert not (out / "base" / "result.json").exists()
