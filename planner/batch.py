@@ -429,7 +429,7 @@ def dask_client(scheduler: str | None = None, *, workers: int = 2):
     if scheduler is None:
         with _single_threaded_children():
             cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
-                                   dashboard_address=None, silence_logs=logging.ERROR,
+                                   dashboard_address="127.0.0.1:0", silence_logs=logging.ERROR,
                                    env={"OMP_NUM_THREADS": "1"})
         try:
             with Client(cluster) as client:

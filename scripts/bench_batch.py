@@ -39,6 +39,8 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 PHI = [30, 33, 36, 39]
+#: Seconds from the call of run_batch to the first problem's start, by output folder (pool or cluster start-up).
+STARTUP: dict[str, float] = {}
 DEPTHS = [0.0060, 0.0065, 0.0070, 0.0075, 0.0080, 0.0085, 0.0090, 0.0095, 0.0100, 0.0105]
 
 
@@ -63,9 +65,11 @@ def load() -> str:
 def batch(sweep: Path, out: Path, **kw) -> tuple[float, list[dict]]:
     from planner.batch import run_batch
 
-    t = time.perf_counter()
+    t, t_unix = time.perf_counter(), time.time()
     rep = run_batch([sweep], out, force=True, progress=False, summary_plots=False, **kw)
     wall = time.perf_counter() - t
+    starts = [r["started_at"] for r in rep.records if r.get("started_at")]
+    STARTUP[str(out)] = (min(starts) - t_unix) if starts else float("nan")
     bad = [r for r in rep.records if r["status"] not in ("success", "infeasible")]
     if bad:
         print(f"  warning: {len(bad)} problem(s) ended {sorted({r['status'] for r in bad})}", file=sys.stderr)
@@ -160,6 +164,9 @@ def main() -> int:
         g_local, g_dask = statistics.mean(gaps(r2)), statistics.mean(gaps(rd))
         print(f"dask LocalCluster, 2 : {td:7.2f} s   whole batch {100 * (td / t2 - 1):+.1f} % vs local pool "
               f"(cluster start-up included)   ({load()})")
+        su_l, su_d = STARTUP[str(tmp / "w2")], STARTUP[str(tmp / "dask")]
+        print(f"  start-up to the first problem: local {su_l:.2f} s, dask {su_d:.2f} s; after it: local "
+              f"{t2 - su_l:.2f} s, dask {td - su_d:.2f} s ({100 * ((td - su_d) / (t2 - su_l) - 1):+.1f} %)")
         print(f"  dispatch gap per problem: local {1e3 * g_local:.1f} ms ({100 * g_local / mean_local:.2f} % of the "
               f"mean problem, {mean_local:.3f} s), dask {1e3 * g_dask:.1f} ms ({100 * g_dask / mean_dask:.2f} % of "
               f"{mean_dask:.3f} s)")
