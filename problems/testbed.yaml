@@ -1,11 +1,11 @@
 # The seed paper's single-wheel testbed (Pavlov & Johnson, ICRA 2019, Sec. III): the K10 mini wheel
 # held at a fixed 15 mm sinkage in the paper's Table I sand and moved at 3 cm/s by a carriage, so no
 # traction constraint. Target: a 12 mm deep, flat-bottomed trench 60 mm wide at the surface.
-# Flat, not pointed: at 15 mm sinkage the soil-flow model makes a pointed bottom only with a locked
-# wheel (s near -1) at |beta| below about 5 deg, and then 14-15 mm deep, so a 12 mm pointed trench is
-# out of its reach; 12 mm flat bottoms come from moderate slip (s 0.1-0.3) at |beta| near 10 deg.
-# The multi-start matters here: the best coarse-grid points lie at beta ~ +-85 deg (a 15 mm flat
-# trench, 1.26 mm RMS error); starts spread over the slip-angle regimes find beta ~ 8 deg (~1.0 mm).
+# Flat, not pointed: at 15 mm sinkage the soil-flow model (reference reading, the default) makes no
+# pointed bottom at all (eqs. 5-7 as printed always exceed h0 there; the paper reading only with a
+# locked wheel, 14-15 mm deep), so a 12 mm pointed trench is out of its reach. The planner finds
+# s 0.33, beta -14 deg: a 12.0 mm flat trench, 0.27 mm RMS error (paper reading: s 0.19, beta -8 deg,
+# 1.01 mm; there the multi-start matters: its best coarse-grid points lie at beta ~ +-85 deg).
 name: testbed
 soil: icra2019
 rover: k10-mini            # only its wheel matters here: the carriage carries and drives it
