@@ -15,6 +15,7 @@ schedule (smooth or exact) for scripts and the benchmark.
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import hashlib
 from dataclasses import dataclass
@@ -26,7 +27,7 @@ from dynamics.rover import rocker_partner, static_loads
 from planner.evaluation import evaluate, nlp_target, stage_key, station_weights
 from planner.problem import Problem
 from planner.result import WarmStart
-from planner.stage import STAGE_OUTPUTS, StageKey, n_variables, nlp_stage
+from planner.stage import PARAMETRIC, STAGE_OUTPUTS, StageKey, n_variables, nlp_stage
 
 #: Sinkage variables are scaled by this [m].
 Z_SCALE = 0.01
@@ -48,7 +49,9 @@ class Layout:
     """Where everything sits in the NLP's vectors (the one place that says so).
 
     ``x`` = vec(X), X = n_variables x n, column k = station k (:data:`VARIABLES`);
-    ``p`` = [vec(target ny x n), w ny, dt max(n-1, 1), dxw n, speed, (w_profile, w_smoothness, w_energy)];
+    ``p`` = [vec(target ny x n), w ny, dt max(n-1, 1), dxw n, speed, (w_profile, w_smoothness, w_energy),
+    sharpness] (the smooth model's sharpness is a parameter: one build serves every level of the
+    sharpness continuation);
     ``g`` = the per-station :attr:`rows` of every station, then the rate rows
     (s_t, beta_t, s_d differences of consecutive stations).
     """
@@ -88,7 +91,8 @@ class Layout:
     @property
     def parameters(self) -> tuple[tuple[str, int], ...]:
         n, ny = self.n, self.ny
-        return (("target", ny * n), ("w", ny), ("dt", max(n - 1, 1)), ("dxw", n), ("speed", 1), ("weights", 3))
+        return (("target", ny * n), ("w", ny), ("dt", max(n - 1, 1)), ("dxw", n), ("speed", 1), ("weights", 3),
+                ("sharpness", 1))
 
     @property
     def npar(self) -> int:
@@ -136,8 +140,9 @@ class StructureKey:
 
 
 def structure_key(problem: Problem) -> StructureKey:
-    return StructureKey(stage_key(problem, exact=False, weighted_only=True), problem.n_stations,
-                        problem.sinkage_mode)
+    """The NLP's structure; its stage is PARAMETRIC (the sharpness is an NLP parameter, not structure)."""
+    stage = dataclasses.replace(stage_key(problem, exact=False, weighted_only=True), sharpness=PARAMETRIC)
+    return StructureKey(stage, problem.n_stations, problem.sinkage_mode)
 
 
 class NLP:
@@ -152,17 +157,17 @@ class NLP:
         x = ca.vec(X)
         p = ca.MX.sym("p", lay.npar)
         P = lay.split(p)
-        target, wq, speed, weights = P["target"], P["w"], P["speed"], P["weights"]
+        target, wq, speed, weights, k = P["target"], P["w"], P["speed"], P["weights"], P["sharpness"]
         # per-station objective coefficients: profile mean over stations, energy dx / v
         coef = ca.vertcat(ca.repmat(weights[0] / n, 1, n), weights[2] * P["dxw"].T / speed)
         d = _stage_derivatives(key.stage, lay.rows)
         smooth = _smoothness(X, P["dt"], n) * weights[1]
-        fk, g_st = d["value"].map(n)(X, target, wq, speed, coef)
+        fk, g_st = d["value"].map(n)(X, target, wq, speed, coef, k)
         f = ca.sum2(fk) + smooth
         rate = ca.vec(X[:3, 1:] - X[:3, :-1]) if n > 1 else ca.MX(0, 1)
         g = ca.vertcat(ca.vec(g_st), rate)
-        fk_d, grad_k = d["grad"].map(n)(X, target, wq, speed, coef)
-        g_st_d, jac_k = d["jac"].map(n)(X, target, wq, speed)
+        fk_d, grad_k = d["grad"].map(n)(X, target, wq, speed, coef, k)
+        g_st_d, jac_k = d["jac"].map(n)(X, target, wq, speed, k)
         f_d = ca.sum2(fk_d) + smooth
         g_d = ca.vertcat(ca.vec(g_st_d), rate)
         # Derivatives assembled from mapped per-station derivatives: the stations are
@@ -170,7 +175,7 @@ class NLP:
         grad_f = ca.vec(grad_k) + ca.gradient(smooth, x)
         jac = ca.vertcat(ca.MX(_block_diag(R, nv, n), ca.vec(jac_k)), ca.jacobian(rate, x))
         lam_f, lam_g = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", g.numel())
-        hess_k = d["hess"].map(n)(X, target, wq, speed, lam_f * coef, ca.reshape(lam_g[:R * n], R, n))
+        hess_k = d["hess"].map(n)(X, target, wq, speed, lam_f * coef, ca.reshape(lam_g[:R * n], R, n), k)
         hess = ca.MX(_block_diag(nv, nv, n), ca.vec(hess_k)) + lam_f * ca.hessian(smooth, x)[0]
         fns = {
             "grad_f": ca.Function("grad_f", [x, p], [f_d, grad_f], ["x", "p"], ["f", "grad_f_x"]),
@@ -193,13 +198,15 @@ class NLP:
         self.warm = ca.nlpsol("schedule_warm", "ipopt", nlp, warm)
 
     # -- numbers of one problem ---------------------------------------------
-    def params(self, problem: Problem) -> np.ndarray:
+    def params(self, problem: Problem, sharpness: float | None = None) -> np.ndarray:
+        """The parameter vector of ``problem``, at ``sharpness`` (default ``problem.solver.sharpness``)."""
         n = problem.n_stations
         tz, wq = nlp_target(problem)
         w = problem.weights
         return self.layout.pack(target=tz, w=wq, dt=np.diff(problem.t) if n > 1 else np.ones(1),
                                 dxw=station_weights(problem), speed=problem.speed,
-                                weights=[w.profile, w.smoothness, w.energy])
+                                weights=[w.profile, w.smoothness, w.energy],
+                                sharpness=problem.solver.sharpness if sharpness is None else sharpness)
 
     def bounds(self, problem: Problem, backoff: dict[str, np.ndarray]):
         """(lbx, ubx, lbg, ubg); ``backoff`` tightens traction, lateral, torque, sinkage per station."""
@@ -292,9 +299,9 @@ def _stage_derivatives(stage: StageKey, rows: tuple[str, ...]) -> dict[str, ca.F
     nv = n_variables(stage)
     x = ca.SX.sym("x", nv)
     target, wq, speed = ca.SX.sym("target", ny), ca.SX.sym("w", ny), ca.SX.sym("speed")
-    coef, lam = ca.SX.sym("coef", 2), ca.SX.sym("lam", len(rows))
+    coef, lam, k = ca.SX.sym("coef", 2), ca.SX.sym("lam", len(rows)), ca.SX.sym("sharpness")
     V = x * ca.DM(Layout(1, ny, stage.free_pivot).scale)
-    out, _z = nlp_stage(stage)(V, target, wq, speed)
+    out, _z = nlp_stage(stage)(V, target, wq, speed, k)
     o = {k: out[i] for k, i in _OUT.items()}
     loads = static_loads(stage.rover)
     named = {
@@ -310,10 +317,10 @@ def _stage_derivatives(stage: StageKey, rows: tuple[str, ...]) -> dict[str, ca.F
     # The exact Hessian: a Gauss-Newton profile term was tried and needed about twice the iterations.
     hess = ca.densify(ca.hessian(fk + ca.dot(lam, g), x)[0])
     return {
-        "value": ca.Function("stage_value", [x, target, wq, speed, coef], [fk, g]),
-        "jac": ca.Function("stage_jac", [x, target, wq, speed], [g, ca.densify(ca.jacobian(g, x))]),
-        "grad": ca.Function("stage_grad", [x, target, wq, speed, coef], [fk, ca.densify(ca.gradient(fk, x))]),
-        "hess": ca.Function("stage_hess", [x, target, wq, speed, coef, lam], [hess]),
+        "value": ca.Function("stage_value", [x, target, wq, speed, coef, k], [fk, g]),
+        "jac": ca.Function("stage_jac", [x, target, wq, speed, k], [g, ca.densify(ca.jacobian(g, x))]),
+        "grad": ca.Function("stage_grad", [x, target, wq, speed, coef, k], [fk, ca.densify(ca.gradient(fk, x))]),
+        "hess": ca.Function("stage_hess", [x, target, wq, speed, coef, lam, k], [hess]),
     }
 
 

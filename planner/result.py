@@ -40,12 +40,16 @@ class WarmStart:
     structure : str
         Key of the NLP structure they belong to; a warm start from another
         structure is ignored by :class:`planner.schedule.ScheduleSolver`.
+    sharpness : float or None
+        Sharpness of the NLP they solve when it is a level of the sharpness
+        continuation above ``solver.sharpness`` (None: ``solver.sharpness``).
     """
 
     x: list[float]
     lam_x: list[float] | None = None
     lam_g: list[float] | None = None
     structure: str = ""
+    sharpness: float | None = None
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -57,13 +61,28 @@ class WarmStart:
 
 @dataclass
 class SolverStats:
-    """IPOPT statistics of the best run (``wall_time`` [s] covers all multistart runs)."""
+    """IPOPT statistics of the best run (``wall_time`` [s] covers all multistart runs).
+
+    ``objective`` is the NLP's (smooth) objective J of the returned run, at
+    ``sharpness``, the sharpness of the continuation level that produced it
+    (NaN if the schedule is not an NLP's). ``exact_objective`` is J of the
+    returned schedule on the exact models; ``grid_exact_objective`` the least J
+    the exact grid search (:mod:`planner.grid_search`) reaches under the same
+    constraints (inf: no grid schedule meets them). ``schedule_source`` says
+    where the schedule comes from: "nlp", "grid-search" (the grid's schedule was
+    better on the exact models) or "diagnosis" (the least violating constant of
+    an infeasibility certificate).
+    """
 
     iterations: int = 0
     return_status: str = ""
     wall_time: float = 0.0
     objective: float = math.nan
     multistart_runs: int = 0
+    exact_objective: float = math.nan
+    grid_exact_objective: float = math.nan
+    sharpness: float = math.nan
+    schedule_source: str = "nlp"
 
 
 @dataclass

@@ -1,10 +1,12 @@
 """Schedule solver: (s_t, beta_t, s_d) per station that digs the target trench without losing traction.
 
-``ScheduleSolver.solve`` in four steps: the starts (:mod:`planner.starts`),
-the NLP solves from them (:mod:`planner.nlp`), the exact-model back-off, and
-the classification of the outcome (:mod:`planner.verify`, and
-:mod:`planner.diagnosis` when there is no solution). Formulation, starts,
-back-off and the measured costs: docs/solver.md.
+``ScheduleSolver.solve`` in five steps: the starts (:mod:`planner.starts`),
+the NLP solves from them (:mod:`planner.nlp`), the exact-model back-off, the
+sharpness continuation against the exact grid search
+(:mod:`planner.grid_search`), and the classification of the outcome
+(:mod:`planner.verify`, and :mod:`planner.diagnosis` when there is no
+solution). Formulation, starts, back-off, continuation and the measured
+costs: docs/solver.md.
 
 Also re-exported here for scripts and notebooks: the objective re-evaluation
 (:func:`schedule_objective`), the grid helpers of the starts and the
@@ -21,6 +23,7 @@ import numpy as np
 
 from planner.diagnosis import failure, fine_grid, precheck, station_limits
 from planner.evaluation import grid_evaluation, station_objective, station_penalty
+from planner.grid_search import grid_search
 from planner.nlp import (Z_SCALE, StructureKey, build_nlp, nlp_options, objective_terms_function, schedule_objective,
                          structure_key)
 from planner.problem import Problem
@@ -33,6 +36,13 @@ from planner.verify import VerificationReport, verify
 BACKOFF_ROUNDS = 3
 #: Groups the back-off can tighten in the NLP (the others it cannot fix).
 BACKOFF_GROUPS = ("traction", "lateral", "torque", "sinkage")
+#: Sharpness continuation: after the solve at ``solver.sharpness`` the NLP is re-solved warm at
+#: twice the sharpness, again and again up to this value (blends ~1 deg / 1000 wide, dynamics.branching;
+#: the largest sharpness a spec may ask for).
+MAX_SHARPNESS = 1000.0
+#: The continuation stops at the first level that does not lower the best verified exact objective
+#: by at least this fraction (or whose IPOPT run fails).
+CONTINUATION_RTOL = 1e-3
 
 
 class ScheduleSolver:
@@ -58,24 +68,117 @@ class ScheduleSolver:
             return assemble_result(problem, "infeasible", pre, None, None, SolverStats(0, "not-run", 0.0, math.nan, 0))
         p = self.nlp.params(problem)
         bnds = self.nlp.bounds(problem, {})
+        s0 = float(problem.solver.sharpness)
         runs = []
         if warm_start is not None and warm_start.structure == self.key.tag and len(warm_start.x) == len(bnds[0]):
-            runs.append(self.nlp.run(np.asarray(warm_start.x), p, bnds, warm_start))
+            # a warm start from a continuation level restarts at that level's NLP
+            level = s0 if warm_start.sharpness is None else float(warm_start.sharpness)
+            runs.append(_at(self.nlp.run(np.asarray(warm_start.x), self.nlp.params(problem, level), bnds, warm_start),
+                            level))
         if not runs or not runs[-1]["ok"]:
             starts, anchored, anchor_runs, certificate = self._starts(problem, progress)
             runs += anchor_runs
             if certificate is not None:
                 return self._infeasible(problem, certificate, runs, t0)
-            runs += self._solve_from(problem, p, bnds, starts, anchored, progress, done=len(runs))
+            runs += [_at(r, s0) for r in self._solve_from(problem, p, bnds, starts, anchored, progress, done=len(runs))]
         iters, n_runs = sum(r["iter"] for r in runs), len(runs)
         best = _best([r for r in runs if r.get("full", True)])
-        best, report, backoff_runs = self._back_off(problem, p, best)
-        iters += sum(r["iter"] for r in backoff_runs)
+        best, report, backoff_runs = self._back_off(problem, best)
+        best, report, more_runs = self._continuation(problem, best, report, progress)
+        more_runs = backoff_runs + more_runs
+        iters += sum(r["iter"] for r in more_runs)
+        u = self.nlp.layout.schedule(best["x"])
+        exact_objective = schedule_objective(problem, *u, exact=True)["objective"]
+        grid = grid_search(problem)
+        source = "nlp"
+        if best["ok"] and report.passed and grid.found and grid.objective < exact_objective:
+            best, report, exact_objective, source, runs_g = self._grid_candidates(problem, grid, best, report,
+                                                                                  exact_objective)
+            more_runs += runs_g
+            iters += sum(r["iter"] for r in runs_g)
+            u = grid.u if source == "grid-search" else self.nlp.layout.schedule(best["x"])
         stats = SolverStats(iterations=iters, return_status=best["status"], wall_time=time.perf_counter() - t0,
-                            objective=best["f"], multistart_runs=n_runs + len(backoff_runs))
+                            objective=best["f"], multistart_runs=n_runs + len(more_runs),
+                            exact_objective=exact_objective, grid_exact_objective=grid.objective,
+                            sharpness=best["sharpness"] if source == "nlp" else math.nan, schedule_source=source)
         status, msg = _classify(problem, best, report, rounds=len(backoff_runs))
-        return assemble_result(problem, status, msg, self.nlp.layout.schedule(best["x"]), report, stats,
-                               self.nlp.warm_start(best))
+        if source == "grid-search":
+            msg += "; schedule from the exact grid search (better on the exact models than the NLP's)"
+        warm = self.nlp.warm_start(best)
+        warm.sharpness = best["sharpness"] if best["sharpness"] != s0 else None
+        return assemble_result(problem, status, msg, u, report, stats, warm)
+
+    def _continuation(self, problem: Problem, best: dict, report: VerificationReport, progress: bool):
+        """Sharpness continuation: re-solve warm at doubling sharpness, keep the best verified schedule.
+
+        The smooth model blends each regime switch of the trench model over
+        ~1 deg / sharpness (dynamics.branching), so its optimum can sit on the
+        wrong side of a switch the exact optimum lies against (the testbed: the
+        10 deg low-angle case of the seed paper, Sec. II-B). Each level starts
+        from the previous level's primal-dual point, so it moves the schedule
+        only as far as the sharper blend asks. Every level is verified on the
+        exact models; the schedule of least exact objective among the verified
+        ones is returned. Stops at MAX_SHARPNESS, at a failed IPOPT run, or at
+        the first level that does not improve the best verified exact
+        objective by CONTINUATION_RTOL (relative).
+
+        Returns (best run, its verification, the continuation's runs).
+        """
+        runs: list[dict] = []
+        if not best["ok"]:
+            return best, report, runs
+        record = self._exact_objective(problem, best["x"]) if report.passed else math.inf
+        current, level = best, best["sharpness"]
+        bnds = self.nlp.bounds(problem, {})
+        while level < MAX_SHARPNESS:
+            level = min(2 * level, MAX_SHARPNESS)
+            r = _at(self.nlp.run(current["x"], self.nlp.params(problem, level), bnds, self.nlp.warm_start(current)),
+                    level)
+            runs.append(r)
+            if not r["ok"]:
+                break
+            rep = self._verify(problem, r["x"])
+            jx = self._exact_objective(problem, r["x"]) if rep.passed else math.inf
+            if progress:
+                print(f"  sharpness {level:g}: {r['iter']} iterations, exact objective {jx:.6g}", file=sys.stderr,
+                      flush=True)
+            improved = jx < record - CONTINUATION_RTOL * abs(record) if math.isfinite(record) else math.isfinite(jx)
+            if jx < record:
+                record, best, report = jx, r, rep
+            if not improved:
+                break
+            current = r
+        return best, report, runs
+
+    def _grid_candidates(self, problem: Problem, grid, best: dict, report: VerificationReport, exact_objective: float):
+        """When the exact grid search beat the NLP: its schedule, and the NLP at MAX_SHARPNESS started there.
+
+        The grid's schedule is a start in another basin (found on the exact models
+        with the rate coupling), and the sharpest NLP refines it without leaving
+        that basin. Returns the best verified of the three (the NLP's result, the
+        refined and the raw grid schedule): (run, verification, exact objective,
+        source, the refinement's runs).
+        """
+        x0 = initial_x(problem, self.nlp.layout, grid.u)
+        bnds = self.nlp.bounds(problem, {})
+        near = WarmStart(list(x0), [0.0] * len(x0), [0.0] * len(bnds[2]), self.key.tag)
+        r = _at(self.nlp.run(x0, self.nlp.params(problem, MAX_SHARPNESS), bnds, near), MAX_SHARPNESS)
+        source = "nlp"
+        if r["ok"]:
+            rep = self._verify(problem, r["x"])
+            jx = self._exact_objective(problem, r["x"])
+            if rep.passed and jx < exact_objective:
+                best, report, exact_objective = r, rep, jx
+        if grid.objective < exact_objective:
+            grid_report = verify(problem, *grid.u)
+            if grid_report.passed:
+                best = dict(best, x=x0, lam_x=np.zeros(len(x0)), lam_g=np.zeros(len(bnds[2])), f=math.nan,
+                            sharpness=float(problem.solver.sharpness))
+                report, exact_objective, source = grid_report, grid.objective, "grid-search"
+        return best, report, exact_objective, source, [r]
+
+    def _exact_objective(self, problem: Problem, x) -> float:
+        return schedule_objective(problem, *self.nlp.layout.schedule(x), exact=True)["objective"]
 
     # -- the steps -------------------------------------------------------------------
     def _starts(self, problem: Problem, progress: bool):
@@ -118,7 +221,7 @@ class ScheduleSolver:
                 break
         return runs
 
-    def _back_off(self, problem: Problem, p, best: dict) -> tuple[dict, VerificationReport, list[dict]]:
+    def _back_off(self, problem: Problem, best: dict) -> tuple[dict, VerificationReport, list[dict]]:
         """Exact-model back-off: tighten what the exact models found short by it + 2 tol, re-solve warm.
 
         Returns the best run, its exact verification and the back-off runs.
@@ -131,7 +234,9 @@ class ScheduleSolver:
             for g in BACKOFF_GROUPS:
                 extra = report.violations[g] + (2 * tol if g != "sinkage" else 2e-5) * (report.violations[g] > 0)
                 backoff[g] = backoff.get(g, np.zeros(problem.n_stations)) + extra
-            r = self.nlp.run(best["x"], p, self.nlp.bounds(problem, backoff), self.nlp.warm_start(best))
+            level = best["sharpness"]
+            r = _at(self.nlp.run(best["x"], self.nlp.params(problem, level), self.nlp.bounds(problem, backoff),
+                                 self.nlp.warm_start(best)), level)
             runs.append(r)
             if not r["ok"]:
                 break
@@ -142,11 +247,19 @@ class ScheduleSolver:
     def _infeasible(self, problem: Problem, certificate, runs: list[dict], t0: float) -> Result:
         limits, u = certificate
         stats = SolverStats(sum(r["iter"] for r in runs), runs[-1]["status"] if runs else "not-run",
-                            time.perf_counter() - t0, math.nan, len(runs))
+                            time.perf_counter() - t0, math.nan, len(runs),
+                            exact_objective=schedule_objective(problem, *u, exact=True)["objective"],
+                            grid_exact_objective=grid_search(problem).objective, schedule_source="diagnosis")
         return assemble_result(problem, "infeasible", "; ".join(limits), u, verify(problem, *u), stats)
 
     def _verify(self, problem, x) -> VerificationReport:
         return verify(problem, *self.nlp.layout.schedule(x))
+
+
+def _at(run: dict, sharpness: float) -> dict:
+    """Tag an NLP run with the sharpness of the NLP that made it."""
+    run["sharpness"] = sharpness
+    return run
 
 
 def _best(runs: list[dict]) -> dict:

@@ -63,6 +63,11 @@ STAGE_OUTPUTS = (
 
 #: Newton steps on each rocker's free-pivot load transfer in the evaluation stage (free_pivot_sinkages).
 NEWTON_STEPS = 5
+#: ``StageKey.sharpness`` of a smooth stage whose sharpness is an input (the NLP's: one build serves
+#: every level of the sharpness continuation, planner.schedule).
+PARAMETRIC = "parametric"
+#: The sharpness of a PARAMETRIC stage's ops (an input of :func:`nlp_stage`).
+_SHARPNESS = ca.SX.sym("sharpness")
 
 
 @dataclass(frozen=True)
@@ -74,7 +79,7 @@ class StageKey:
     trenching: str
     y: tuple[float, ...]
     model: str
-    sharpness: float | None       # None = exact
+    sharpness: float | str | None  # None = exact; PARAMETRIC = smooth, sharpness an input of nlp_stage
     slip_sinkage: bool
     load_model: str = "static"    # or "free-pivot" (planner.problem.Problem.load_model)
     trench_model: str = tr.DEFAULT_TRENCH_MODEL  # or "paper" (planner.problem.Problem.trench_model)
@@ -85,6 +90,8 @@ class StageKey:
 
     @property
     def ops(self) -> Ops:
+        if self.sharpness == PARAMETRIC:
+            return Ops(_SHARPNESS)
         return Ops.exact() if self.sharpness is None else Ops.smooth(self.sharpness)
 
     @property
@@ -254,6 +261,7 @@ def nlp_stage(key: StageKey) -> ca.Function:
     sinkages [m], :func:`n_variables`), ``target`` [ny] (z, m), ``w`` [ny] (see
     :func:`grid_weights`), ``speed`` [m/s].
     Outputs: :data:`STAGE_OUTPUTS` stacked in one column ``out``; ``z`` [ny] the profile.
+    A :data:`PARAMETRIC` key adds a fifth input, ``sharpness`` (> 0).
     """
     v = ca.SX.sym("v", n_variables(key))
     target, wq, speed = ca.SX.sym("target", key.ny), ca.SX.sym("w", key.ny), ca.SX.sym("speed")
@@ -262,9 +270,11 @@ def nlp_stage(key: StageKey) -> ca.Function:
         h0["p"] = v[6]
     parts = _station(key, v[0], v[1], v[2], h0)
     out = _outputs(key, target, wq, speed, parts)
-    return ca.Function("nlp_stage", [v, target, wq, speed],
-                       [ca.vertcat(*[out[k] for k in STAGE_OUTPUTS]), parts["z_grid"]],
-                       ["v", "target", "w", "speed"], ["out", "z"])
+    inputs, names = [v, target, wq, speed], ["v", "target", "w", "speed"]
+    if key.sharpness == PARAMETRIC:
+        inputs, names = inputs + [_SHARPNESS], names + ["sharpness"]
+    return ca.Function("nlp_stage", inputs, [ca.vertcat(*[out[k] for k in STAGE_OUTPUTS]), parts["z_grid"]],
+                       names, ["out", "z"])
 
 
 def _sinkages_from_loads(key: StageKey, loads: dict, s_t, beta_t, s_d, only=None) -> dict:
@@ -379,4 +389,4 @@ def unpack(out: np.ndarray, names: tuple[str, ...] = STAGE_OUTPUTS) -> dict[str,
 
 __all__ = ["PROFILE_SCALE", "STAGE_OUTPUTS", "EVAL_EXTRA", "NEWTON_STEPS", "StageKey", "n_variables",
            "roles", "free_pivot_sinkages", "rocker_balance_function", "grid_weights", "profile_cost_function", "profile_cost_matrix_function",
-           "nlp_stage", "eval_stage", "unpack"]
+           "nlp_stage", "eval_stage", "unpack", "PARAMETRIC"]

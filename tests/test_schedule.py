@@ -81,17 +81,23 @@ def test_result_records_the_exact_evaluation_of_its_own_schedule(reachable):
     np.testing.assert_allclose([s["sinkage"] for s in st], ev["z_t"], rtol=1e-12)
     np.testing.assert_allclose([s["depth"] for s in st], ev["depth"], rtol=1e-12)
     np.testing.assert_allclose([s["net_traction"] for s in st], ev["net_traction"], rtol=1e-12)
-    # the recorded objective is the NLP's J of that schedule (smooth model, sinkages at the loads)
-    assert d["solver"]["objective"] == pytest.approx(schedule_objective(p, *u)["objective"], rel=1e-4)
+    # the recorded objective is the NLP's J of that schedule (smooth model at the sharpness of the
+    # continuation level that produced it, sinkages at the loads); the exact one is J on the exact models
+    s = d["solver"]
+    at = dataclasses.replace(p, solver=dataclasses.replace(p.solver, sharpness=s["sharpness"]))
+    assert s["objective"] == pytest.approx(schedule_objective(at, *u)["objective"], rel=1e-4, abs=1e-9)
+    assert s["exact_objective"] == pytest.approx(schedule_objective(p, *u, exact=True)["objective"], rel=1e-9)
+    assert s["schedule_source"] == "nlp" and s["exact_objective"] <= s["grid_exact_objective"]
 
 
 def test_warm_start_reproduces_the_optimum_in_one_run(reachable):
+    """One run at the warm start's continuation level, plus the next level, which finds nothing to gain."""
     p, r = reachable
     r2 = ScheduleSolver(p).solve(p, warm_start=r.warm_start)
     assert r2.status == "success"
-    assert r2.solver.multistart_runs == 1
+    assert r2.solver.multistart_runs <= 2
     assert r2.solver.iterations <= r.solver.iterations
-    assert r2.solver.objective == pytest.approx(r.solver.objective, rel=1e-5, abs=1e-8)
+    assert r2.solver.exact_objective == pytest.approx(r.solver.exact_objective, rel=1e-5, abs=1e-8)
 
 
 def test_the_nlp_is_built_once_per_structure():
@@ -109,7 +115,9 @@ def test_a_higher_traction_margin_never_lowers_the_objective():
     lo = solve(base_problem(constraints=Constraints(traction_margin=0.2, slip_angle_t=Interval(0, 90 * DEG))))
     hi = solve(base_problem(constraints=Constraints(traction_margin=2.0, slip_angle_t=Interval(0, 90 * DEG))))
     assert lo.success and hi.success, (lo.message, hi.message)
-    assert hi.solver.objective >= lo.solver.objective - 1e-6
+    # on the exact models (the continuation may return different sharpness levels); rel 1e-4: within
+    # the continuation's stopping tolerance
+    assert hi.solver.exact_objective >= lo.solver.exact_objective * (1 - 1e-4) - 1e-6
     assert np.all(hi.column("traction_margin") >= -1e-3)
     assert np.all(hi.column("net_traction") >= 2.0 - 1e-3)
 
@@ -164,7 +172,8 @@ def test_more_starts_never_worsen_the_objective():
     one = solve(dataclasses.replace(p, solver=SolverOptions(multistart=1)))
     many = solve(dataclasses.replace(p, solver=SolverOptions(multistart=5)))
     assert one.success and many.success
-    assert many.solver.objective <= one.solver.objective + 1e-6
+    # on the exact models (the continuation may stop at different levels: within its tolerance)
+    assert many.solver.exact_objective <= one.solver.exact_objective * (1 + 1e-4) + 1e-6
 
 
 def test_a_partly_weighted_target_gives_the_full_grid_mismatch():
@@ -178,8 +187,10 @@ def test_a_partly_weighted_target_gives_the_full_grid_mismatch():
 def test_schedule_objective_is_the_nlp_objective(reachable):
     p, r = reachable
     u = np.vstack([r.column("s_t"), r.column("beta_t_deg") * DEG, r.column("s_d")])
-    j = schedule_objective(p, *u)
+    at = dataclasses.replace(p, solver=dataclasses.replace(p.solver, sharpness=r.solver.sharpness))
+    j = schedule_objective(at, *u)
     assert j["objective"] == pytest.approx(r.solver.objective, rel=1e-4, abs=1e-6)
+    j = schedule_objective(p, *u)
     # the NLP samples only the weighted grid points: the same mismatch as the full grid
     assert j["profile"] == pytest.approx(np.mean(evaluate(p, *u, exact=False)["profile_cost"]), rel=1e-9)
     assert math.isfinite(schedule_objective(p, *u, exact=True)["objective"])
@@ -212,7 +223,8 @@ def test_exact_shortfalls_are_backed_off_and_re_solved(monkeypatch):
 
 def test_multistart_reaches_the_low_angle_basin_of_the_testbed():
     """The coarse grid's best points (beta ~ +-90 deg, a too-deep 15 mm trench) are a poorer local
-    minimum; starts spread over the slip-angle regimes reach |beta| ~ 8 deg, a 12 mm flat trench."""
+    minimum; what the solver returns (multi-start over the slip-angle regimes, sharpness continuation,
+    exact grid search) is in the low-angle basin: |beta| <= 10 deg, a 12 mm flat trench, <= 0.69 mm RMS."""
     from planner.spec import load_problem
 
     problem = load_problem(str(Path(__file__).resolve().parents[1] / "problems" / "testbed.yaml"))
@@ -222,4 +234,5 @@ def test_multistart_reaches_the_low_angle_basin_of_the_testbed():
     st = result.stations[0]
     assert abs(st.beta_t_deg) < 15.0
     assert abs(st.depth - 0.012) < 0.001
-    assert st.profile_error < 0.0011
+    assert st.profile_error < 0.00069
+    assert result.solver.exact_objective <= result.solver.grid_exact_objective
