@@ -91,9 +91,9 @@ def test_route_around_a_circle_and_a_polygon():
 
 
 def test_controls_reproduce_the_path():
-    site = Site((0.0, 1.4), (0.0, 1.2), circles=[(0.7, 0.6, 0.1)])
+    site = Site((0.0, 2.0), (0.0, 1.4), circles=[(1.0, 0.7, 0.1)])
     plan = plan_route(site, KeepOut.flat(site.x_range, site.y_range, 0.01), ROVER, SOIL,
-                      (0.3, 0.6, 0.0), (1.1, 0.6, 0.0), **FAST)
+                      (0.4, 0.7, 0.0), (1.6, 0.7, 0.0), **FAST)
     assert plan.ok, plan.message
     terrain = TerrainRover(ROVER, KeepOut.flat(site.x_range, site.y_range, 0.01).height_map,
                            traction_table(SOIL, ROVER), 0.01)
@@ -101,6 +101,16 @@ def test_controls_reproduce_the_path():
     for (u, k), d in zip(plan.controls, plan.durations):
         *pose, _ = terrain.advance_time(*pose, u, k, d)
     assert np.allclose(pose[:2], plan.path[-1, :2], atol=2e-3)
+
+
+def test_forward_only_route_has_no_reversing():
+    site = Site((0.0, 2.0), (0.0, 2.0), circles=[(1.0, 1.0, 0.1)])
+    plan = plan_route(site, KeepOut.flat(site.x_range, site.y_range, 0.01), ROVER, SOIL,
+                      (0.4, 1.0, 0.0), (1.6, 1.0, 0.0), reverse=False, **FAST)
+    assert_clear_of_obstacles(plan, site)
+    assert np.all(plan.controls[:, 0] > 0)
+    fwd = np.cos(plan.path[:-1, 2]) * np.diff(plan.path[:, 0]) + np.sin(plan.path[:-1, 2]) * np.diff(plan.path[:, 1])
+    assert fwd.min() > 0  # every step moves along the heading
 
 
 def trench_site():
@@ -149,9 +159,9 @@ def test_trenching_wheel_is_allowed_in_the_trench():
 
 
 def test_same_seed_same_route():
-    site = Site((0.0, 1.4), (0.0, 1.2), circles=[(0.7, 0.6, 0.1)])
+    site = Site((0.0, 2.0), (0.0, 1.4), circles=[(1.0, 0.7, 0.1)])
     keepout = KeepOut.flat(site.x_range, site.y_range, 0.01)
-    args = (site, keepout, ROVER, SOIL, (0.3, 0.6, 0.0), (1.1, 0.6, 0.0))
+    args = (site, keepout, ROVER, SOIL, (0.4, 0.7, 0.0), (1.6, 0.7, 0.0))
     a = plan_route(*args, seed=3, **{**FAST, "runs": 2})
     b = plan_route(*args, seed=3, **{**FAST, "runs": 2})
     assert a.ok and b.ok

@@ -1,8 +1,8 @@
 """plan_route: a kinodynamic transit route with OMPL (RRT / EST / KPIECE1), best of N seeded runs, shortened.
 
 Search space: OMPL's SE(2) over the site rectangle; controls (rim speed
-[m/s] in [-max_speed, max_speed], curvature [1/m] in [-max_curvature,
-max_curvature]) held for 1 to ``max_control_steps`` propagation steps; the
+[m/s] in [0, max_speed], or [-max_speed, max_speed] with ``reverse``,
+curvature [1/m] in [-max_curvature, max_curvature]) held for 1 to ``max_control_steps`` propagation steps; the
 propagator is :meth:`planner.routes.propagate.TerrainRover.advance_time` (slip
 from the wheel model on the local slope), the validity checker
 :class:`planner.routes.validity.RouteChecker`. The propagation step is
@@ -14,8 +14,9 @@ that the route, re-verified with the plain checker at other points spaced
 ``goal_tolerance[0]`` m and heading within ``goal_tolerance[1]`` rad of the
 goal pose; a ``GoalSampleableRegion`` whose samples are the goal pose, for goal
 biasing); a state within ``connect_radius`` of the goal from which a valid
-Reeds-Shepp curve reaches the goal pose also ends the search, and the curve
-is appended (so routes usually end exactly on the goal pose).
+Dubins curve (Reeds-Shepp with ``reverse``) reaches the goal pose also ends
+the search, and the curve is appended (so routes usually end exactly on the
+goal pose).
 
 Each of ``runs`` runs re-seeds OMPL (``ou.RNG.setSeed``) from ``seed`` and the
 run index, stops at its first exact solution or at ``time_limit`` seconds, and
@@ -45,7 +46,7 @@ from dynamics.rover import WHEEL_POSITIONS
 from .keepout import KeepOut
 from .propagate import TerrainRover, wrap_angle
 from .result import RoutePlan
-from .shorten import merge, rs_connect, shortcut
+from .shorten import curve_space, merge, rs_connect, shortcut
 from .site import Site
 from .traction import traction_table
 from .validity import RouteChecker
@@ -76,7 +77,7 @@ def _fmt(pose) -> str:
 def _goal_region(ob, si, goal, tol_pos: float, tol_yaw: float, connect):
     """An SE(2) goal region (ob.GoalSampleableRegion subclass built here, not at module scope).
 
-    ``connect(pose) -> pieces or None`` tries a valid Reeds-Shepp curve from a pose
+    ``connect(pose) -> pieces or None`` tries a valid Dubins / Reeds-Shepp curve from a pose
     to the goal pose; a state from which one exists counts as in the goal (its
     pieces are kept in ``tails``), so most routes end exactly at the goal pose.
     """
@@ -114,7 +115,8 @@ def _goal_region(ob, si, goal, tol_pos: float, tol_yaw: float, connect):
 
 def _ompl_run(is_valid, terrain: TerrainRover, site: Site, start, goal, *, tol, planner: str,
               ompl_seed: int, time_limit: float, max_speed: float, max_curvature: float,
-              resolution: float, max_control_steps: int, connect_radius: float, max_checks: int | None):
+              resolution: float, max_control_steps: int, connect_radius: float, max_checks: int | None,
+              reverse: bool):
     """One seeded OMPL search; the raw route as pieces (gear, curvature, length), or None; and its time [s]."""
     from ompl import base as ob, control as oc, util as ou
 
@@ -131,7 +133,7 @@ def _ompl_run(is_valid, terrain: TerrainRover, site: Site, start, goal, *, tol, 
     space.setBounds(bounds)
     cspace = oc.RealVectorControlSpace(space, 2)
     cb = ob.RealVectorBounds(2)
-    cb.setLow(0, -max_speed)
+    cb.setLow(0, -max_speed if reverse else 0.0)
     cb.setHigh(0, max_speed)
     cb.setLow(1, -max_curvature)
     cb.setHigh(1, max_curvature)
@@ -161,7 +163,7 @@ def _ompl_run(is_valid, terrain: TerrainRover, site: Site, start, goal, *, tol, 
     s0.setY(start[1])
     s0.setYaw(start[2])
     ss.setStartState(s0)
-    rs = ob.ReedsSheppStateSpace(1.0 / max_curvature)
+    rs = curve_space(ob, max_curvature, reverse)
     scratch = (rs.allocState(), rs.allocState(), rs.allocState())
 
     def connect(pose):
@@ -192,7 +194,7 @@ def _ompl_run(is_valid, terrain: TerrainRover, site: Site, start, goal, *, tol, 
     pieces, pose = [], start
     for (u, k), d in zip(controls, durations):
         x, y, yaw, length = terrain.advance_time(*pose, u, k, d)
-        pieces.append((1 if u > 0 else -1, float(k), length))
+        pieces.append((1 if u > 0 else -1, float(k), length))  # u == 0: no motion, dropped by merge
         pose = (x, y, yaw)
     return merge(pieces + (tail or [])), elapsed
 
@@ -243,7 +245,7 @@ def plan_route(site: Site, keepout: KeepOut, rover: Rover, soil: Soil, start, go
                traction_margin: float = 0.0, objective: str = "length", max_speed: float = 0.1,
                max_curvature: float = 5.0, resolution: float = 0.005, max_control_steps: int = 40,
                shortcut_iterations: int = 100, connect_radius: float = 0.4,
-               max_checks: int | None = None) -> RoutePlan:
+               max_checks: int | None = None, reverse: bool = True) -> RoutePlan:
     """Plan a transit from ``start`` to ``goal`` (poses (x m, y m, yaw rad)); see the module doc.
 
     Parameters
@@ -282,15 +284,19 @@ def plan_route(site: Site, keepout: KeepOut, rover: Rover, soil: Soil, start, go
     max_control_steps : int
         Longest a control is held, in propagation steps.
     shortcut_iterations : int
-        Reeds-Shepp shortcut attempts per run (0: no shortening).
+        Dubins / Reeds-Shepp shortcut attempts per run (0: no shortening).
     connect_radius : float
-        Within this distance of the goal [m], a state from which a valid Reeds-Shepp
-        curve reaches the goal pose ends the search (the curve is appended); 0: off,
+        Within this distance of the goal [m], a state from which a valid Dubins /
+        Reeds-Shepp curve reaches the goal pose ends the search (the curve is appended); 0: off,
         the route ends anywhere in the goal region.
     max_checks : int or None
         Also stop a search after this many state validity checks (a budget that does
         not depend on the machine's load, so a seeded plan repeats even when a run
         fails); None: ``time_limit`` only.
+    reverse : bool
+        Allow driving backwards (Reeds-Shepp curves). False: forward only (Dubins
+        curves), routes without cusps, but it needs room to turn: in the tests'
+        2 x 1.4 m sites with a trench, forward-only searches often find nothing.
 
     Returns
     -------
@@ -360,7 +366,7 @@ def plan_route(site: Site, keepout: KeepOut, rover: Rover, soil: Soil, start, go
                                  ompl_seed=1 + 1000 * seed + run, time_limit=time_limit,
                                  max_speed=max_speed, max_curvature=max_curvature,
                                  resolution=resolution, max_control_steps=max_control_steps,
-                                 connect_radius=connect_radius, max_checks=max_checks)
+                                 connect_radius=connect_radius, max_checks=max_checks, reverse=reverse)
         stats["ompl_time"] += elapsed
         if raw is None:
             stats["raw_lengths"].append(math.nan)
@@ -368,7 +374,8 @@ def plan_route(site: Site, keepout: KeepOut, rover: Rover, soil: Soil, start, go
             continue
         stats["raw_lengths"].append(sum(L for _, _, L in raw))
         t0 = time.perf_counter()
-        short = shortcut(search_valid, start, raw, max_curvature=max_curvature, resolution=resolution,
+        short = shortcut(search_valid, start, raw, max_curvature=max_curvature, reverse=reverse,
+                         resolution=resolution,
                          iterations=shortcut_iterations, rng=np.random.default_rng([seed, run]),
                          ompl_base=__import__("ompl.base", fromlist=["base"]))
         stats["shortcut_time"] += time.perf_counter() - t0

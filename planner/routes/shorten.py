@@ -1,4 +1,4 @@
-"""Shortening a route by Reeds-Shepp shortcuts checked densely against the validity checker.
+"""Shortening a route by Dubins / Reeds-Shepp shortcuts checked densely against the validity checker.
 
 A route here is its start pose and a list of pieces ``(gear, curvature, length)``:
 ``gear`` +1 forward or -1 reverse, ``curvature`` [1/m], arc ``length`` [m] > 0.
@@ -8,9 +8,10 @@ only sets the time along it.
 
 Shortcut pass: pick two arc positions a < b on the route at random (numpy
 Generator, seeded: the pass repeats), join their poses with the shortest
-Reeds-Shepp curve of turning radius 1 / max_curvature (OMPL's
-``ReedsSheppStateSpace``: arcs of curvature +/- max_curvature and straights,
-forward and reverse, i.e. controls the rover has), and keep it if it is
+curve of turning radius 1 / max_curvature (OMPL's ``DubinsStateSpace``,
+forward only, or ``ReedsSheppStateSpace`` when reversing is allowed: arcs of
+curvature +/- max_curvature and straights, i.e. controls the rover has;
+:func:`curve_space`), and keep it if it is
 shorter and every pose along it at ``resolution`` spacing is valid. OMPL gives
 the curve's poses only (``interpolate``, uniform in arc length), not its
 segments, so the pieces are recovered from poses sampled every
@@ -67,7 +68,7 @@ def pose_at(start, pieces: list, s: float) -> tuple[float, float, float]:
 
 
 def _pieces_from_poses(poses: list, delta: float, max_curvature: float) -> list:
-    """Reeds-Shepp pieces from poses sampled every ``delta`` [m] of arc (see module doc)."""
+    """Dubins / Reeds-Shepp pieces from poses sampled every ``delta`` [m] of arc (see module doc)."""
     pieces = []
     for (x0, y0, a0), (x1, y1, a1) in zip(poses[:-1], poses[1:]):
         dyaw = wrap_angle(a1 - a0)
@@ -76,6 +77,13 @@ def _pieces_from_poses(poses: list, delta: float, max_curvature: float) -> list:
         turn = round(dyaw / (gear * delta * max_curvature))
         pieces.append((gear, max(-1, min(1, turn)) * max_curvature, delta))
     return merge(pieces)
+
+
+def curve_space(ompl_base, max_curvature: float, reverse: bool):
+    """OMPL's Dubins (forward only) or Reeds-Shepp (``reverse``) space of radius 1 / max_curvature."""
+    if reverse:
+        return ompl_base.ReedsSheppStateSpace(1.0 / max_curvature)
+    return ompl_base.DubinsStateSpace(1.0 / max_curvature)
 
 
 def _fit_lengths(pa, pb, pieces: list, iterations: int = 4):
@@ -110,9 +118,9 @@ def _fit_lengths(pa, pb, pieces: list, iterations: int = 4):
 
 
 def rs_connect(space, is_valid, pa, pb, *, max_curvature: float, resolution: float, scratch):
-    """Reeds-Shepp pieces from pose ``pa`` to ``pb`` if every pose along the curve is valid, else None.
+    """Curve pieces from pose ``pa`` to ``pb`` if every pose along the curve is valid, else None.
 
-    ``space`` is an OMPL ``ReedsSheppStateSpace`` of radius 1 / max_curvature and
+    ``space`` is a :func:`curve_space` and
     ``scratch`` three of its states. Checked every ``resolution`` metres; the
     pieces are recovered from poses every ``resolution / 10`` (module doc), their
     lengths then corrected to end exactly at ``pb`` (:func:`_fit_lengths`; None if
@@ -143,16 +151,16 @@ def rs_connect(space, is_valid, pa, pb, *, max_curvature: float, resolution: flo
     return new
 
 
-def shortcut(is_valid, start, pieces: list, *, max_curvature: float, resolution: float,
+def shortcut(is_valid, start, pieces: list, *, max_curvature: float, reverse: bool, resolution: float,
              iterations: int, rng: np.random.Generator, ompl_base) -> list:
-    """The route after ``iterations`` Reeds-Shepp shortcut attempts (see module doc).
+    """The route after ``iterations`` shortcut attempts (see module doc; ``reverse``: Reeds-Shepp).
 
     ``is_valid(x, y, yaw) -> bool`` is the validity check. A shortcut ends exactly
     (1e-7) on the pose it replaces up to, so the rest of the route is unchanged.
     ``ompl_base`` is the ``ompl.base`` module (passed in so that no OMPL object
     lives at module scope).
     """
-    space = ompl_base.ReedsSheppStateSpace(1.0 / max_curvature)
+    space = curve_space(ompl_base, max_curvature, reverse)
     scratch = (space.allocState(), space.allocState(), space.allocState())
     pieces = merge(list(pieces))
     for _ in range(iterations):
@@ -177,4 +185,4 @@ def shortcut(is_valid, start, pieces: list, *, max_curvature: float, resolution:
     return pieces
 
 
-__all__ = ["merge", "split", "pose_at", "rs_connect", "shortcut"]
+__all__ = ["merge", "split", "pose_at", "curve_space", "rs_connect", "shortcut"]
