@@ -251,3 +251,18 @@ def test_bad_input_names_the_field():
         plan_route(Site((0.0, 2.0), (0.0, 1.0)), ko, ROVER, SOIL, (0.5, 0.5, 0), (0.6, 0.5, 0))
     with pytest.raises(ValueError, match="site.circles\\[0\\].radius"):
         Site((0.0, 1.0), (0.0, 1.0), circles=[(0.5, 0.5, -1.0)])
+
+
+def test_top_view_draws_the_obstacles_and_the_route():
+    from matplotlib.patches import Circle as CirclePatch
+    from planner.routes.plot import plot_top_view
+
+    site = Site((0.0, 2.0), (0.0, 1.4), circles=[(1.0, 0.7, 0.1)], polygons=[[(1.5, 1.0), (1.7, 1.0), (1.6, 1.2)]])
+    keepout = KeepOut.flat(site.x_range, site.y_range, 0.02)
+    plan = plan_route(site, keepout, ROVER, SOIL, (0.4, 0.7, 0.0), (1.6, 0.7, 0.0), **FAST)
+    fig = plot_top_view(site, keepout, ROVER, {"route": plan})
+    ax = fig.axes[0]
+    circles = [p for p in ax.patches if isinstance(p, CirclePatch)]
+    assert len(circles) == 1 and circles[0].center == (1.0, 0.7)
+    lines = [ln for ln in ax.lines if len(ln.get_xdata()) == len(plan.path)]
+    assert len(lines) == 1 and np.allclose(lines[0].get_xdata(), plan.path[:, 0])
