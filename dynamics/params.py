@@ -226,23 +226,31 @@ class Rover:
         return asdict(self)
 
 
+#: Smallest sinkage [m] and load [N] a state may have: a nanometre and a micronewton. Below about
+#: 1e-248 N and 1e-312 m (subnormal numbers) the Bekker powers underflow and the models return NaN;
+#: nothing physical is lighter or shallower than these bounds.
+MIN_SINKAGE = 1e-9
+MIN_LOAD = 1e-6
+MAX_LOAD = 1e5
+
+
 def check_state(wheel: Wheel, *, sinkage=None, slip_ratio=None, slip_angle=None, load=None) -> None:
     """Validate a numeric wheel state; symbolic arguments are skipped.
 
-    Ranges: sinkage in (0, 2 r) m, slip ratio in [-1, 1), slip angle in
-    [-90, 90] deg, load in (0, 1e5] N.
+    Ranges: sinkage in [:data:`MIN_SINKAGE`, 2 r) m, slip ratio in [-1, 1),
+    slip angle in [-90, 90] deg, load in [:data:`MIN_LOAD`, :data:`MAX_LOAD`] N.
     """
     def num(x):
         return isinstance(x, (int, float)) and not isinstance(x, bool)
 
     if num(sinkage):
-        check_range("sinkage", sinkage, 0, wheel.diameter, lo_open=True, hi_open=True, unit="m")
+        check_range("sinkage", sinkage, MIN_SINKAGE, wheel.diameter, hi_open=True, unit="m")
     if num(slip_ratio):
         check_range("slip_ratio", slip_ratio, -1, 1, hi_open=True)
     if num(slip_angle):
         check_range("slip_angle", slip_angle, -math.pi / 2, math.pi / 2, unit="deg", scale=1 / DEG)
     if num(load):
-        check_range("load", load, 0, 1e5, lo_open=True, unit="N")
+        check_range("load", load, MIN_LOAD, MAX_LOAD, unit="N")
 
 
-__all__ = ["DEG", "GRAVITY", "Soil", "Wheel", "Rover", "check_state", "field"]
+__all__ = ["DEG", "GRAVITY", "MIN_SINKAGE", "MIN_LOAD", "MAX_LOAD", "Soil", "Wheel", "Rover", "check_state", "field"]

@@ -42,7 +42,7 @@ import numpy as np
 
 from .branching import EXACT, Ops
 from .errors import InputError, ParameterError, check_range
-from .params import Soil, Wheel, check_state
+from .params import MIN_SINKAGE, Soil, Wheel, check_state
 from .polyline import polyline_area, profile_on_grid
 from .trench_flow import (ANGLE_WIDTH, DEFAULT_TRENCH_MODEL, HIGH_SPLIT_ANGLE, LENGTH_WIDTH, LOW_ANGLE, TRENCH_MODELS,
                           deposition, grouser_removal, inward_flow, soil_separation)
@@ -79,10 +79,10 @@ def check_trench_model(trench_model: str) -> str:
 
 
 def _check_inputs(wheel: Wheel, sinkage, slip_ratio, slip_angle) -> None:
-    """Numeric inputs only: sinkage in (0, r] (the projection of eq. 1 assumes h0 <= r), s, beta."""
+    """Numeric inputs only: sinkage in [MIN_SINKAGE, r] (the projection of eq. 1 assumes h0 <= r), s, beta."""
     check_state(wheel, slip_ratio=slip_ratio, slip_angle=slip_angle)
     if isinstance(sinkage, (int, float)) and not isinstance(sinkage, bool):
-        check_range("sinkage", sinkage, 0, wheel.radius, lo_open=True, unit="m")
+        check_range("sinkage", sinkage, MIN_SINKAGE, wheel.radius, unit="m")
 
 
 def _paper_section(soil: Soil, wheel: Wheel, sinkage, slip_ratio, a, ops: Ops) -> dict:

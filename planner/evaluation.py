@@ -123,6 +123,16 @@ def grid_evaluation(problem: Problem, grid: np.ndarray, *, exact: bool = True) -
     return ev
 
 
+def profile_errors(problem: Problem, z) -> np.ndarray:
+    """Weighted RMS of achieved - target height [m] per station, for achieved profiles ``z`` (stations x grid).
+
+    The weights are the lateral grid's (:func:`planner.stage.grid_weights`), as in the objective.
+    """
+    wq = grid_weights(problem.target.y, problem.target.weight)
+    dz = np.asarray(z, dtype=float) - problem.target.z_array()
+    return np.sqrt(np.maximum((dz * dz) @ wq, 0.0))
+
+
 def largest_torque(ev: dict) -> np.ndarray:
     """|torque| of the most loaded of the four wheels [N m], per station or grid point."""
     return np.maximum.reduce([np.abs(ev["torque_t"]), np.abs(ev["torque_df"]), np.abs(ev["torque_dr"]),
@@ -185,5 +195,5 @@ def station_score(problem: Problem, ev: dict) -> np.ndarray:
 
 
 __all__ = ["STATION_GROUPS", "PENALTY_WEIGHTS", "SCORE_PENALTY", "weighted_points", "stage_key", "nlp_target",
-           "station_weights", "evaluate", "grid_evaluation", "largest_torque", "deepest_sinkage",
+           "station_weights", "evaluate", "grid_evaluation", "profile_errors", "largest_torque", "deepest_sinkage",
            "station_violations", "station_penalty", "station_objective", "station_score"]

@@ -15,7 +15,7 @@ the signal and raises :class:`Interrupted` (a BaseException, so no
 ``except Exception`` swallows it; :func:`planner.io.atomic_write` removes its
 temporary file on the way out). Code that calls into native solvers calls
 :func:`check` after each call, which raises :class:`Interrupted` again if the
-signal was swallowed there. Outside :func:`handle_interrupts` (a notebook, a
+signal was swallowed there (or wraps the call in :func:`native_call`). Outside :func:`handle_interrupts` (a notebook, a
 batch worker thread) nothing is installed and :func:`check` does nothing.
 """
 
@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import contextlib
 import signal
+import sys
 import threading
 from typing import Iterator
 
@@ -30,6 +31,7 @@ from typing import Iterator
 SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
 _pending: int | None = None
+_installed = False
 _depth = 0  # nesting of deferred() sections
 _held = False  # a signal arrived inside a deferred() section and is still to be raised
 
@@ -59,18 +61,52 @@ def _handler(signum, frame) -> None:
 @contextlib.contextmanager
 def handle_interrupts() -> Iterator[None]:
     """Within the block, SIGINT and SIGTERM raise :class:`Interrupted` (main thread only)."""
-    global _pending, _held
+    global _pending, _held, _installed
     if threading.current_thread() is not threading.main_thread():
         yield
         return
     old = {s: signal.signal(s, _handler) for s in SIGNALS}
-    _pending, _held = None, False
+    _pending, _held, _installed = None, False, True
     try:
         yield
     finally:
         for s, h in old.items():
             signal.signal(s, h)
-        _pending, _held = None, False
+        _pending, _held, _installed = None, False, False
+
+
+class _QuietAfterInterrupt:
+    """sys.stderr that drops what is written once a signal is pending (CasADi's swallowed-interrupt warning)."""
+
+    def __init__(self, stream):
+        self._stream = stream
+
+    def write(self, text: str) -> int:
+        return len(text) if _pending is not None else self._stream.write(text)
+
+    def __getattr__(self, name):
+        return getattr(self._stream, name)
+
+
+@contextlib.contextmanager
+def native_call() -> Iterator[None]:
+    """Around a call into CasADi / IPOPT: stop after it if a signal arrived during it, without CasADi's warning.
+
+    CasADi polls Python's signals during IPOPT's iterations, and on our
+    :class:`Interrupted` ends the run and prints ``WARNING("KeyboardInterruptException")``
+    on ``sys.stderr``: under :func:`handle_interrupts` that line is dropped and
+    :class:`Interrupted` raised again when the call returns.
+    """
+    if not _installed:
+        yield
+        return
+    real = sys.stderr
+    sys.stderr = _QuietAfterInterrupt(real)
+    try:
+        yield
+    finally:
+        sys.stderr = real
+    check()
 
 
 def check() -> None:
@@ -97,4 +133,4 @@ def deferred() -> Iterator[None]:
             raise Interrupted(_pending)
 
 
-__all__ = ["SIGNALS", "Interrupted", "handle_interrupts", "check", "deferred"]
+__all__ = ["SIGNALS", "Interrupted", "handle_interrupts", "native_call", "check", "deferred"]

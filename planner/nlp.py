@@ -24,6 +24,7 @@ import casadi as ca
 import numpy as np
 
 from dynamics.rover import rocker_partner, static_loads
+from planner import interrupts
 from planner.evaluation import evaluate, nlp_target, stage_key, station_weights
 from planner.problem import Problem
 from planner.result import WarmStart
@@ -246,13 +247,14 @@ class NLP:
         """One IPOPT run from x0 (clipped into the bounds); warm-start mode when ``warm`` has multipliers."""
         lbx, ubx, lbg, ubg = bnds
         x0 = np.clip(x0, lbx, ubx)
-        if warm is not None and warm.lam_x is not None:
-            sol = self.warm(x0=x0, p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg,
-                            lam_x0=np.asarray(warm.lam_x), lam_g0=np.asarray(warm.lam_g))
-            st = self.warm.stats()
-        else:
-            sol = self.cold(x0=x0, p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
-            st = self.cold.stats()
+        with interrupts.native_call():  # SIGINT inside IPOPT stops the program, not just this run
+            if warm is not None and warm.lam_x is not None:
+                sol = self.warm(x0=x0, p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg,
+                                lam_x0=np.asarray(warm.lam_x), lam_g0=np.asarray(warm.lam_g))
+                st = self.warm.stats()
+            else:
+                sol = self.cold(x0=x0, p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
+                st = self.cold.stats()
         return {"x": np.asarray(sol["x"]).ravel(), "lam_x": np.asarray(sol["lam_x"]).ravel(),
                 "lam_g": np.asarray(sol["lam_g"]).ravel(), "f": float(sol["f"]),
                 "status": st["return_status"], "iter": int(st["iter_count"]),

@@ -40,7 +40,7 @@ FIGURES = ("schedule.png", "sections.png", "traction.png", "trench.png")
 MM = 1e3
 
 _STATUS_COLOUR = {"success": "tab:green", "infeasible": "tab:red", "not-converged": "tab:orange",
-                  "verification-failed": "tab:red"}
+                  "verification-failed": "tab:red", "target-not-reached": "tab:orange"}
 
 
 def _title(result: Result, what: str) -> str:

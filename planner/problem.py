@@ -35,6 +35,14 @@ class Interval:
         return self.lo - tol <= x <= self.hi + tol
 
 
+#: Default ``target.tolerance`` as a fraction of the target's depth [-]: a third, 4 mm RMS for a 12 mm
+#: trench. Measured: the shipped problems (6-14 mm deep, K10 mini wheel) are reached within 0.4-1.23 mm
+#: at their worst station (README), the test suite's library problems within 3 mm (a 10 mm cable
+#: trench: 2.84 mm); a target the wheel cannot dig is missed by far more (a 45 mm target under 10 N:
+#: 28 mm; the issue's 0.5 m target: 371 mm).
+DEFAULT_TOLERANCE_FRACTION = 1 / 3
+
+
 @dataclass(frozen=True)
 class Target:
     """Target cross-section per station, sampled on a lateral grid.
@@ -52,15 +60,33 @@ class Target:
     kind : str
         The spec's target kind, for reports ("depth-width", "polyline",
         "one-side", "ramp").
+    tolerance : float or None
+        Largest RMS profile error (achieved - target, weighted over the
+        lateral grid) at any station for the target to count as reached [m];
+        a verified schedule beyond it ends ``target-not-reached``. None:
+        :data:`DEFAULT_TOLERANCE_FRACTION` of the target's depth
+        (:attr:`rms_tolerance`).
     """
 
     y: tuple[float, ...]
     z: tuple[tuple[float, ...], ...]
     weight: tuple[float, ...]
     kind: str = "polyline"
+    tolerance: float | None = None
 
     def z_array(self) -> np.ndarray:
         return np.asarray(self.z, dtype=float)
+
+    @property
+    def depth(self) -> float:
+        """Depth of the target's deepest point below the surface, over all stations [m] (0 if none)."""
+        z = self.z_array()
+        return max(float(-z.min()), 0.0) if z.size else 0.0
+
+    @property
+    def rms_tolerance(self) -> float:
+        """``tolerance``, or by default :data:`DEFAULT_TOLERANCE_FRACTION` of :attr:`depth` [m]."""
+        return self.tolerance if self.tolerance is not None else DEFAULT_TOLERANCE_FRACTION * self.depth
 
 
 @dataclass(frozen=True)

@@ -23,7 +23,9 @@ import numpy as np
 
 from dynamics.errors import InputError
 
-STATUSES = ("success", "infeasible", "not-converged", "verification-failed")
+#: ``target-not-reached``: verified on the exact models, but the trench is further from the target than
+#: ``target.tolerance`` (RMS profile error) at some station.
+STATUSES = ("success", "infeasible", "not-converged", "verification-failed", "target-not-reached")
 
 #: Constraint groups checked by the verifier (and named in messages).
 CONSTRAINT_GROUPS = ("traction", "bounds", "rates", "sinkage", "torque", "load-balance", "lateral")

@@ -12,9 +12,9 @@ import numpy as np
 
 from dynamics.params import DEG
 from dynamics.trench import classify_shape
+from planner.evaluation import profile_errors
 from planner.problem import Problem
 from planner.result import Profiles, Result, SolverStats, Station, Verification, WarmStart
-from planner.stage import grid_weights
 from planner.verify import VerificationReport
 
 
@@ -28,18 +28,16 @@ def assemble_result(problem: Problem, status: str, message: str, u: np.ndarray |
     achieved: list[list[float]] = []
     if report is not None and u is not None:
         ev = report.evaluation
-        wq = grid_weights(problem.target.y, problem.target.weight)
-        tz = problem.target.z_array()
+        errors = profile_errors(problem, ev["z"])
         c = problem.constraints
         for k in range(n):
-            dz = ev["z"][k] - tz[k]
             margin = ev["net_traction"][k] - (c.traction_margin if c.enforce_traction else 0.0)
             stations.append(Station(
                 x=float(problem.x[k]), t=float(problem.t[k]), s_t=float(u[0, k]), beta_t_deg=float(u[1, k] / DEG),
                 s_d=float(u[2, k]), sinkage=float(ev["z_t"][k]), depth=float(ev["depth"][k]),
                 shape=_shape(ev["bottom_width"][k], ev["step_width"][k]),
                 traction_margin=float(margin), torque=float(ev["max_torque"][k]),
-                profile_error=float(math.sqrt(max(float(np.dot(wq, dz * dz)), 0.0))),
+                profile_error=float(errors[k]),
                 rocker_moment=float(ev["rocker_moment"][k]),
                 load_shift=float(ev["load_shift_t"][k]), sinkage_free_pivot=float(ev["z_free_t"][k]),
                 sinkage_driving=float(max(ev["z_df"][k], ev["z_dr"][k], ev["z_p"][k])),

@@ -22,7 +22,7 @@ import time
 import numpy as np
 
 from planner.diagnosis import failure, fine_grid, precheck, station_limits
-from planner.evaluation import grid_evaluation, station_objective, station_penalty
+from planner.evaluation import grid_evaluation, profile_errors, station_objective, station_penalty
 from planner.grid_search import grid_search
 from planner.nlp import (Z_SCALE, StructureKey, build_nlp, nlp_options, objective_terms_function, schedule_objective,
                          structure_key)
@@ -102,6 +102,7 @@ class ScheduleSolver:
                             exact_objective=exact_objective, grid_exact_objective=grid.objective,
                             sharpness=best["sharpness"] if source == "nlp" else math.nan, schedule_source=source)
         status, msg = _classify(problem, best, report, rounds=len(backoff_runs))
+        status, msg = _target_reached(problem, status, msg, report)
         if source == "grid-search":
             msg += "; schedule from the exact grid search (better on the exact models than the NLP's)"
         warm = self.nlp.warm_start(best)
@@ -284,6 +285,26 @@ def _classify(problem: Problem, best: dict, report: VerificationReport, rounds: 
     if best["ok"]:
         return "verification-failed", report.message()
     return failure(problem, best["status"], best["iter"], report)
+
+
+def _target_reached(problem: Problem, status: str, message: str, report: VerificationReport) -> tuple[str, str]:
+    """A verified schedule whose trench misses the target by more than ``target.tolerance`` is not a success.
+
+    RMS profile error (exact model) at the worst station against the tolerance;
+    every other status is kept.
+    """
+    if status != "success":
+        return status, message
+    err = profile_errors(problem, report.evaluation["z"])
+    k = int(np.argmax(err))
+    tol = problem.target.rms_tolerance
+    if not err[k] > tol:
+        return status, message
+    which = "target.tolerance" if problem.target.tolerance is not None else "the default tolerance, a third of its depth,"
+    return "target-not-reached", (
+        f"target: RMS profile error {err[k] * 1e3:.3g} mm at station {k} (x = {problem.x[k]:.3g} m) > {which} "
+        f"{tol * 1e3:.3g} mm ({int(np.sum(err > tol))} of {len(err)} stations); the schedule itself holds every "
+        f"constraint on the exact models")
 
 
 def solve(problem: Problem, *, warm_start: WarmStart | None = None, progress: bool = False) -> Result:

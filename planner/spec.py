@@ -21,6 +21,7 @@ for every key.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from pathlib import Path
 from typing import Annotated, Any, Literal, Union
@@ -33,12 +34,12 @@ from pydantic_core import PydanticCustomError
 from dynamics import presets
 from dynamics.branching import SHARPNESS_MAX, SHARPNESS_MIN
 from dynamics.errors import InputError, ParameterError
-from dynamics.params import DEG, Rover, Soil, Wheel
+from dynamics.params import DEG, MIN_SINKAGE, Rover, Soil, Wheel
 from dynamics.rover import WheelPosition
 from dynamics.trench import DEFAULT_TRENCH_MODEL
 from planner import targets as tg
-from planner.problem import (INF, WHEEL_POSITIONS, Constraints, Interval, Problem, SolverOptions, Target,
-                             Weights)
+from planner.problem import (INF, WHEEL_POSITIONS, Constraints, Interval, Problem,
+                             SolverOptions, Target, Weights)
 
 
 class SpecError(InputError):
@@ -279,6 +280,11 @@ Offset = _ranged(-1.0, 1.0, unit="m")
 
 class _TargetBase(_Model):
     grid: GridSpec = GridSpec()
+    tolerance: _ranged(0.0, 1.0, lo_open=True, unit="m") | None = None  # RMS profile error; None: a third of the depth
+
+    def depth_field(self) -> str:
+        """The field that sets the target's depth (named when no trench of the wheel is that deep)."""
+        return "depth"
 
     def y(self, wheel: Wheel) -> np.ndarray:
         return tg.lateral_grid(wheel, self.grid.half_width, self.grid.points)
@@ -309,6 +315,9 @@ class DepthWidthTarget(_TargetBase):
 
 class PolylineTarget(_TargetBase):
     """Piecewise-linear profile through ``points`` [[y, z], ...] [m], y increasing, z up."""
+
+    def depth_field(self) -> str:
+        return "points"
 
     kind: Literal["polyline"]
     points: list[tuple[_ranged(-2.0, 2.0, unit="m"), _ranged(-1.0, 1.0, unit="m")]]
@@ -358,6 +367,9 @@ class RampTarget(_TargetBase):
     x_start: _ranged(-1e3, 1e3, unit="m") | None = None
     x_end: _ranged(-1e3, 1e3, unit="m") | None = None
     outside_weight: NonNegative = 0.0
+
+    def depth_field(self) -> str:
+        return "depth_end" if self.depth_end >= self.depth_start else "depth_start"
 
     _check = model_validator(mode="after")(_bottom_below_top)
 
@@ -444,7 +456,7 @@ class SinkageSpec(_Model):
     """``mode: load`` (sinkages from the wheel loads) or ``mode: fixed`` with ``value`` [m] (the testbed)."""
 
     mode: Literal["load", "fixed"] = "load"
-    value: _ranged(0.0, 1.0, lo_open=True, unit="m") | None = None
+    value: _ranged(MIN_SINKAGE, 1.0, unit="m") | None = None
     slip_sinkage: Annotated[bool, Strict()] = False
 
     @model_validator(mode="after")
@@ -522,6 +534,8 @@ class Spec(_Model):
             target = self.target.build(y, x)
         except ValueError as exc:
             raise SpecError(f"{self._source}: target: {exc}", "target") from None
+        self._check_reachable(target, wheel)
+        target = dataclasses.replace(target, tolerance=self.target.tolerance)
         name = self.name or Path(self._source).stem
         return Problem(
             name=name,
@@ -541,6 +555,29 @@ class Spec(_Model):
             solver=self.solver.build(),
             description=(self.description or self._comment).strip(),
         )
+
+    def _check_reachable(self, target: Target, wheel: Wheel) -> None:
+        """A target deeper than any trench this wheel can dig here is an error naming the limit.
+
+        The exact soil-flow model never digs below the sinkage (depth <= h0),
+        and takes h0 up to the wheel radius (the projection of eq. 1); a fixed
+        sinkage (without slip-sinkage) or ``constraints.max_sinkage`` lowers
+        that limit.
+        """
+        limits = [(wheel.radius, "the wheel radius: the soil-flow model takes sinkages up to r")]
+        if self.sinkage.mode == "fixed" and not self.sinkage.slip_sinkage:
+            limits.append((self.sinkage.value, "sinkage.value, the fixed sinkage"))
+        max_sinkage = self.constraints.build(self.rover.build()).max_sinkage
+        if math.isfinite(max_sinkage):
+            limits.append((max_sinkage, "constraints.max_sinkage"))
+        limit, why = min(limits, key=lambda lw: lw[0])
+        deepest = target.depth
+        if deepest > limit:
+            field = self.target.depth_field()
+            where = (f"target.{field} = {_show(getattr(self.target, field))}" if field != "points"
+                     else f"target.points: deepest point {deepest:g} m below the surface")
+            raise SpecError(f"{self._source}: {where}: deeper than any trench this wheel can dig here: allowed up "
+                            f"to {limit:g} m ({why}; no trench is deeper than its sinkage)", f"target.{field}")
 
     def _error(self, path: str, value, reason: str) -> SpecError:
         return SpecError(f"{self._source}: {path} = {_show(value)}: {reason}", path)

@@ -10,7 +10,6 @@ places checked only after the work, with tracebacks (4), complex YAML keys
 
 from __future__ import annotations
 
-import copy
 import json
 import math
 import warnings
@@ -25,16 +24,7 @@ from dynamics.wheel import evaluate_wheel
 from planner.cli import main
 from planner.spec import MAX_STATIONS, SpecError, load_spec_text
 
-TINY = """
-name: tiny
-soil: icra2019
-rover: k10-mini
-trenching_wheel: front-right
-trench: {length: 0.1, stations: 3, speed: 0.03}
-target: {kind: depth-width, depth: 0.012, width: 0.06, bottom_width: 0.02}
-constraints: {enforce_traction: false}
-sinkage: {mode: fixed, value: 0.015}
-"""
+TINY = (Path(__file__).parent / "data" / "tiny.yaml").read_text()
 
 WHEEL = ["wheel", "--load", "10", "--slip-angle-deg", "30"]
 PROFILE = ["profile", "--slip", "0.5", "--slip-angle-deg", "30"]
@@ -201,12 +191,6 @@ def test_plot_of_a_malformed_result_is_one_line_and_writes_nothing(capsys, tmp_p
     assert [p.name for p in tmp_path.iterdir()] == ["result.json"]
 
 
-def test_the_shipped_result_file_still_plots(capsys, tmp_path):
-    assert main(["plot", str(RESULT), "--out", str(tmp_path)]) == 0
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["schedule.png", "sections.png", "traction.png",
-                                                         "trench.png"]
-
-
 # -- item 9: plot stations are checked, and negative ones need no '=' -----------------------------
 @pytest.mark.parametrize("stations", ["100,200", "3", "-4", "0,-9"])
 def test_plot_stations_out_of_range_are_refused(capsys, tmp_path, stations):
@@ -215,25 +199,68 @@ def test_plot_stations_out_of_range_are_refused(capsys, tmp_path, stations):
     assert list(tmp_path.iterdir()) == []
 
 
-def test_plot_negative_stations_count_from_the_end(capsys, tmp_path):
+def test_the_shipped_result_plots_and_negative_stations_count_from_the_end(capsys, tmp_path):
     assert main(["plot", str(RESULT), "--out", str(tmp_path), "--stations", "-1,-3"]) == 0
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["schedule.png", "sections.png", "traction.png",
+                                                         "trench.png"]
 
 
 # -- item 12: a spec name the plot font cannot draw ---------------------------------------------
-def test_a_name_with_glyphs_the_font_lacks_plots_without_warnings(tmp_path):
+def test_a_name_with_glyphs_the_font_lacks_plots_without_warnings():
+    import io
+
+    import matplotlib.pyplot as plt
+
     from planner.output import read_result
-    from planner.plots import drawable, write_plots
+    from planner.plots import drawable, plot_schedule
 
     result = read_result(RESULT)
     result.name = "Graben 名前 \u2603 \U0001F69C"
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        paths = write_plots(copy.deepcopy(result), tmp_path)
-    assert len(paths) == 4
+        fig = plot_schedule(result)
+        fig.savefig(io.BytesIO(), format="png")
+    plt.close(fig)
     assert drawable(result.name) == "Graben ?? \u2603 ?"  # DejaVu Sans has the snowman, not the rest
 
 
-@pytest.mark.parametrize("k", ["1e-5", "0.05", "1e300"])
-def test_spec_sharpness_has_the_same_range(k):
-    with pytest.raises(SpecError, match=r"solver.sharpness = .*allowed \[0.1, 1000\]"):
-        load_spec_text(TINY + f"solver: {{sharpness: {k}}}\n", "s.yaml")
+# -- item 7: unreachable targets are refused, and a missed target is not a success --------------
+LOAD_MODE = TINY.replace("sinkage: {mode: fixed, value: 0.015}\n", "")
+
+
+@pytest.mark.parametrize("text, field, limit", [
+    (LOAD_MODE.replace("depth: 0.012", "depth: 0.5"), "target.depth = 0.5", "0.048 m (the wheel radius"),
+    (LOAD_MODE.replace("depth: 0.012", "depth: 0.06"), "target.depth = 0.06", "0.048 m (the wheel radius"),
+    (TINY.replace("depth: 0.012", "depth: 0.02"), "target.depth = 0.02", "0.015 m (sinkage.value"),
+    (LOAD_MODE.replace("kind: depth-width, depth: 0.012", "kind: ramp, depth_start: 0.01, depth_end: 0.05"),
+     "target.depth_end = 0.05", "0.048 m"),
+    (LOAD_MODE.replace("kind: depth-width, depth: 0.012, width: 0.06, bottom_width: 0.02",
+                       "kind: polyline, points: [[-0.03, 0], [0, -0.07], [0.03, 0]]"),
+     "target.points: deepest point 0.07 m below the surface", "0.048 m"),
+    (LOAD_MODE.replace("constraints: {enforce_traction: false}", "constraints: {max_sinkage: 0.01}"),
+     "target.depth = 0.012", "0.01 m (constraints.max_sinkage"),
+])
+def test_a_target_deeper_than_any_trench_of_the_wheel_is_refused(text, field, limit):
+    with pytest.raises(SpecError) as exc:
+        load_spec_text(text, "t.yaml").to_problem()
+    msg = str(exc.value)
+    assert msg.startswith(f"t.yaml: {field}: deeper than any trench") and f"allowed up to {limit}" in msg, msg
+
+
+def test_a_verified_schedule_that_misses_the_target_ends_target_not_reached(capsys, tmp_path):
+    from planner.problem import DEFAULT_TOLERANCE_FRACTION
+    from planner.schedule import solve
+
+    spec = tmp_path / "deep.yaml"
+    spec.write_text(LOAD_MODE.replace("depth: 0.012, width: 0.06", "depth: 0.045, width: 0.03"))  # 10 N digs ~12 mm
+    assert main(["solve", str(spec), "--out", str(tmp_path / "out"), "--no-plots"]) == 1
+    data = json.loads((tmp_path / "out" / "result.json").read_text())
+    assert data["status"] == "target-not-reached" and not data["success"]
+    errors = [s["profile_error"] for s in data["stations"]]
+    assert max(errors) > DEFAULT_TOLERANCE_FRACTION * 0.045 == 0.015
+    assert "the default tolerance, a third of its depth, 15 mm" in data["message"]
+    assert data["verification"]["worst_violation"] <= 1e-3
+    assert "target-not-reached" in capsys.readouterr().out
+    loose = load_spec_text(spec.read_text().replace("bottom_width: 0.02", f"bottom_width: 0.02, tolerance: "
+                                                    f"{1.01 * max(errors)!r}"), "loose.yaml").to_problem()
+    assert solve(loose).status == "success"

@@ -116,7 +116,7 @@ def test_fixed_sinkage_testbed_spec():
     (lambda d: d["constraints"].update(slip_angle_t_deg=[40, 10]),
      "constraints.slip_angle_t_deg = [40, 10]: lower bound above upper bound"),
     (lambda d: d["constraints"].update(slip_ratio_t=[-1, 1]), "constraints.slip_ratio_t[1] = 1: allowed [-1, 1)"),
-    (lambda d: d["target"].update(dept=0.01), "target.dept = 0.01: unknown key; allowed: grid, kind, depth"),
+    (lambda d: d["target"].update(dept=0.01), "target.dept = 0.01: unknown key; allowed: grid, tolerance, kind, depth"),
     (lambda d: d.update(extra=1), "extra = 1: unknown key; allowed: name, description, soil"),
     (lambda d: d["target"].update(depth="deep"), "target.depth = 'deep': expected a number"),
     (lambda d: d["target"].update(depth=-0.01), "target.depth = -0.01: allowed (0, 1] m"),

@@ -1,0 +1,78 @@
+"""SIGINT and SIGTERM against a real ``trenchplan`` process (issue 11, item 10).
+
+Before: SIGINT inside IPOPT became a CasADi warning and the solve went on to
+"success"; SIGINT elsewhere printed a KeyboardInterrupt traceback; SIGTERM
+while a PNG was written left ``.NAME.XXXX.tmp`` files. Now: one line, exit 130
+/ 143, no temporary file, and no result.json unless the folder is complete.
+Each test is bounded (a timeout on every wait) and takes a few seconds.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+RAMP = (ROOT / "problems" / "depth-ramp.yaml").read_text()
+TINY = (ROOT / "tests" / "data" / "tiny.yaml").read_text()
+TIMEOUT = 120  # s, a bound on every wait (each test takes a few seconds)
+
+pytestmark = pytest.mark.skipif(sys.platform == "win32", reason="POSIX signals")
+
+
+def trenchplan(*args: str) -> subprocess.Popen:
+    env = dict(os.environ, MPLBACKEND="Agg", OMP_NUM_THREADS="1", PYTHONPATH=str(ROOT))
+    return subprocess.Popen([sys.executable, "-c", "import sys; from planner.cli import main; sys.exit(main())",
+                             *args], cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def leftovers(folder: Path) -> list[str]:
+    return sorted(p.name for p in folder.rglob("*") if p.name.endswith(".tmp"))
+
+
+def test_sigint_while_ipopt_runs_stops_with_one_line_and_130(tmp_path):
+    spec = tmp_path / "ramp.yaml"
+    spec.write_text(RAMP.replace("stations: 21", "stations: 120"))  # the full NLP runs for seconds
+    out = tmp_path / "out"
+    proc = trenchplan("solve", str(spec), "--out", str(out), "--progress")
+    lines = []
+    for line in proc.stderr:  # the one-station anchor runs are done: the full NLP starts now
+        lines.append(line)
+        if "anchors" in line:
+            break
+    time.sleep(0.3)
+    proc.send_signal(signal.SIGINT)
+    sent = time.monotonic()
+    stdout, stderr = proc.communicate(timeout=TIMEOUT)
+    assert proc.returncode == 130, (stdout, stderr)
+    assert time.monotonic() - sent < 20  # promptly: not after the rest of the multi-start
+    assert stderr.strip() == "trenchplan: interrupted by SIGINT; stopped", stderr
+    assert "success" not in stdout and not out.exists()
+
+
+def test_sigterm_while_files_are_written_leaves_no_temporary_file_and_no_result_json(tmp_path):
+    spec = tmp_path / "tiny.yaml"
+    spec.write_text(TINY)
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "result.json").write_text((ROOT / "tests" / "data" / "result_tiny.json").read_text())  # a stale run
+    proc = trenchplan("solve", str(spec), "--out", str(out))
+    deadline = time.monotonic() + TIMEOUT
+    while not leftovers(out) and proc.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.001)  # until a file is being written
+    proc.send_signal(signal.SIGTERM)
+    stdout, stderr = proc.communicate(timeout=TIMEOUT)
+    assert proc.returncode == 143, (stdout, stderr)
+    assert stderr.strip() == "trenchplan: interrupted by SIGTERM; stopped", stderr
+    assert leftovers(out) == []
+    assert not (out / "result.json").exists()  # neither the stale one nor a new one beside partial files
+    # and the folder reads as not done
+    plot = trenchplan("plot", str(out / "result.json"))
+    _, err = plot.communicate(timeout=TIMEOUT)
+    assert plot.returncode == 2 and "no such result file" in err
