@@ -62,6 +62,7 @@ from typing import Callable, Iterable
 from dynamics.errors import InputError
 from planner.interrupts import Interrupted
 from planner.io import atomic_write_json, atomic_write_text, check_output_dir, remove_file
+from planner.result import STATUSES
 from planner.spec import SpecError
 
 #: Per-problem record written last into DIR/<name>/ (the "done" marker).
@@ -70,7 +71,7 @@ SUMMARY_CSV = "summary.csv"
 #: Built solvers kept per worker thread (least recently used dropped first).
 MAX_CACHED_SOLVERS = 32
 #: Statuses of a problem that ran to an answer (a rerun skips them).
-FINISHED = ("success", "infeasible", "not-converged", "verification-failed")
+FINISHED = STATUSES  # every status a solve ends with (target-not-reached included)
 #: Summary columns before the sweep's grid values (units in the names).
 COLUMNS = ("name", "status", "objective", "depth_error_mm", "min_traction_margin_N", "iterations",
            "wall_time_s", "solve_time_s", "target_depth_mm", "achieved_depth_mm", "solver_built", "message")
