@@ -30,6 +30,19 @@ undisturbed surface; metres. beta > 0 is the wheel turned to the right of its
 direction of travel (the paper's case); beta < 0 mirrors the profile
 (y -> -y, left <-> right), applied as a blend with ``ops.sign(beta)`` (the
 profile is symmetric below 10 deg, so the blend is exact there).
+
+Depth and sinkage: the exact variant never digs below h0 (depth <= h0). The
+smooth variant may, by at most :data:`SMOOTH_DEPTH_EXCESS` at sharpness 1
+(where its blends of the pointed / flat bottom and of the slip-angle regimes
+overlap): measured on 20,000 random states per soil (icra2019, lunar,
+toyoura; h0 in [1, 48] mm, s in [-1, 1), |beta| <= 90 deg), the ``reference``
+reading goes above h0 in 4 % of them by at most 0.043 mm (0.18 % of h0), the
+``paper`` reading in 15-25 % by at most 0.32 mm (up to 29 % of a 3 mm h0).
+The excess shrinks with the sharpness (paper: 0.16 mm at 4, none at 1000) and
+grows below 1 (0.9 mm at 0.1). It is kept, not clipped: a smooth min(d, h0)
+would lift every flat bottom (d = h0 exactly) by its blend width, a larger
+error than the excess, and the planner verifies every schedule on the exact
+variant anyway.
 """
 
 from __future__ import annotations
@@ -58,6 +71,10 @@ K = 8
 #: the flat bottom): about the 0.6 mm scan noise of the paper's flat surface (Sec. III). The
 #: ``reference`` reading reports every step its implementation forms (even 0 high).
 STEP_MIN_HEIGHT = 5e-4
+
+#: Largest depth below h0 of the smooth variant at sharpness 1, per reading [m] (module doc; measured
+#: 0.043 and 0.32 mm; tests/test_trench_smooth.py asserts it). The exact variant: none.
+SMOOTH_DEPTH_EXCESS = {"reference": 0.06e-3, "paper": 0.35e-3}
 
 #: Width tolerance [m] of :func:`classify_shape`.
 SHAPE_TOL = 5e-4
@@ -362,7 +379,7 @@ def evaluate_trench(soil: Soil, wheel: Wheel, *, sinkage, slip_ratio, slip_angle
     return out
 
 
-__all__ = ["TRENCH_FEATURES", "TRENCH_MODELS", "DEFAULT_TRENCH_MODEL", "UnknownTrenchModel", "check_trench_model", "K", "STEP_MIN_HEIGHT", "SHAPE_TOL", "PROFILE_JSON_KEYS", "trench_section",
+__all__ = ["TRENCH_FEATURES", "TRENCH_MODELS", "DEFAULT_TRENCH_MODEL", "UnknownTrenchModel", "check_trench_model", "SMOOTH_DEPTH_EXCESS", "K", "STEP_MIN_HEIGHT", "SHAPE_TOL", "PROFILE_JSON_KEYS", "trench_section",
            "profile_on_grid", "trench_function", "TrenchProfile", "trench_profile", "classify_shape",
            "sinkage_for_load", "slip_angle_switches", "pointed_flat_margin",
            "evaluate_trench"]

@@ -76,3 +76,10 @@ def test_sigterm_while_files_are_written_leaves_no_temporary_file_and_no_result_
     plot = trenchplan("plot", str(out / "result.json"))
     _, err = plot.communicate(timeout=TIMEOUT)
     assert plot.returncode == 2 and "no such result file" in err
+
+
+def test_a_closed_output_pipe_is_exit_141_without_a_traceback():
+    proc = trenchplan("wheel", "--load", "10", "--slip", "0.5")
+    proc.stdout.close()  # as `trenchplan wheel ... | head -0` would, before the table is printed
+    _, stderr = proc.communicate(timeout=TIMEOUT)
+    assert proc.returncode == 141 and stderr == "", stderr

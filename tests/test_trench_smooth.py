@@ -16,8 +16,8 @@ import pytest
 from dynamics.branching import Ops
 from dynamics.params import DEG
 from dynamics.presets import soil, wheel
-from dynamics.trench import (TRENCH_FEATURES, TRENCH_MODELS, evaluate_trench, pointed_flat_margin,
-                             slip_angle_switches, trench_section)
+from dynamics.trench import (SMOOTH_DEPTH_EXCESS, TRENCH_FEATURES, TRENCH_MODELS, evaluate_trench,
+                             pointed_flat_margin, slip_angle_switches, trench_section)
 from dynamics.polyline import profile_on_grid
 
 SOIL, WHEEL = soil("icra2019"), wheel("k10-mini")
@@ -98,6 +98,23 @@ BACKSTEP = {"paper": 1e-12, "reference": 0.05e-3}
 NET_AREA = {"paper": 0.02, "reference": 0.035}
 
 
+@pytest.mark.parametrize("model", TRENCH_MODELS)
+def test_smooth_depth_exceeds_h0_by_at_most_the_documented_amount(model):
+    """Issue 11, item 11: h0 over the wheel's whole range (to 1 mm), three soils; the exact variant never."""
+    rng = np.random.default_rng(11)
+    n = 3000
+    h0 = rng.uniform(0.001, WHEEL.radius, n)
+    s, beta = rng.uniform(-1, 0.999, n), rng.uniform(-math.pi / 2, math.pi / 2, n)
+    worst = 0.0
+    for name in ("icra2019", "lunar", "toyoura"):
+        kw = dict(sinkage=h0, slip_ratio=s, slip_angle=beta, y_grid=(), trench_model=model)
+        smooth = evaluate_trench(soil(name), WHEEL, ops=SMOOTH, **kw)
+        exact = evaluate_trench(soil(name), WHEEL, **kw)
+        assert np.all(exact["depth"] <= h0 + 1e-12)
+        worst = max(worst, float(np.max(smooth["depth"] - h0)))
+    assert 0 < worst <= SMOOTH_DEPTH_EXCESS[model]  # the excess exists, and stays within what is documented
+
+
 def test_smooth_keeps_the_invariants(sample):
     model, h0, s, beta, *_ = sample
     res = evaluate_trench(SOIL, WHEEL, sinkage=h0, slip_ratio=s, slip_angle=beta, y_grid=(), ops=SMOOTH,
@@ -105,7 +122,7 @@ def test_smooth_keeps_the_invariants(sample):
     assert np.all(np.isfinite(res["y_vertices"])) and np.all(np.isfinite(res["z_vertices"]))
     assert np.all(np.diff(res["y_vertices"], axis=1) >= -BACKSTEP[model])  # still a polyline
     assert np.max(np.abs(res["net_area"]) / res["total_area"]) <= NET_AREA[model]
-    assert np.all(res["depth"] <= h0 + 0.3e-3)
+    assert np.all(res["depth"] <= h0 + SMOOTH_DEPTH_EXCESS[model])
     dy, dz = np.diff(res["y_vertices"], axis=1), np.diff(res["z_vertices"], axis=1)
     assert np.all(np.abs(dz) <= math.tan(SOIL.friction_angle) * 1.001 * np.maximum(np.abs(dy), 1e-6))
 
