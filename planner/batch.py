@@ -428,7 +428,10 @@ def dask_client(scheduler: str | None = None, *, workers: int = 2):
     from distributed import Client, LocalCluster
 
     if scheduler is None:
-        with _single_threaded_children():
+        import dask
+
+        # the workers' statistical profiler samples the solving thread every 10 ms: not wanted here
+        with _single_threaded_children(), dask.config.set({"distributed.worker.profile.enabled": False}):
             cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
                                    dashboard_address="127.0.0.1:0", silence_logs=logging.ERROR,
                                    env={"OMP_NUM_THREADS": "1"})
