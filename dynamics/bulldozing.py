@@ -59,7 +59,7 @@ def frontal_bulldozing(soil: Soil, wheel: Wheel, sinkage):
         Bulldozing depth h_B = z0 [m], in (0, 2 r).
     """
     xc, phi = rupture_angle(soil), soil.friction_angle
-    cot_xc, tan_xp, cot_xp = 1 / math.tan(xc), math.tan(xc + phi), 1 / math.tan(xc + phi)
+    cot_xc, tan_xp, cot_xp = 1 / ca.tan(xc), ca.tan(xc + phi), 1 / ca.tan(xc + phi)
     sin_a = ca.sqrt(sinkage / (2 * wheel.radius))
     cos_a = ca.sqrt(1 - sinkage / (2 * wheel.radius))
     weight_term = 0.5 * soil.weight_density * sinkage**2 * (
@@ -72,8 +72,8 @@ def frontal_bulldozing(soil: Soil, wheel: Wheel, sinkage):
 def side_wall_coefficients(soil: Soil) -> tuple[float, float]:
     """Hegedus' D1 = cot X_c + tan(X_c + phi), D2 = cot X_c + cot^2 X_c / cot phi [-]."""
     xc, phi = rupture_angle(soil), soil.friction_angle
-    cot_xc = 1 / math.tan(xc)
-    return cot_xc + math.tan(xc + phi), cot_xc + cot_xc**2 * math.tan(phi)
+    cot_xc = 1 / ca.tan(xc)
+    return cot_xc + ca.tan(xc + phi), cot_xc + cot_xc**2 * ca.tan(phi)
 
 
 def side_wall_bulldozing(soil: Soil, wheel: Wheel, c: Contact, theta):
@@ -89,3 +89,67 @@ def side_wall_bulldozing(soil: Soil, wheel: Wheel, c: Contact, theta):
     h = r * (ca.cos(theta) - ca.cos(c.theta_1))
     rb = d1 * (soil.cohesion * h + 0.5 * d2 * soil.weight_density * h * h)
     return rb * (r - h * ca.cos(theta))
+
+
+def _cos_power_integral(k: int, theta):
+    """Antiderivative of cos^k(theta), k = 0..4 (exact)."""
+    s, t = ca.sin(theta), theta
+    return {
+        0: t,
+        1: s,
+        2: t / 2 + ca.sin(2 * t) / 4,
+        3: s - s**3 / 3,
+        4: 3 * t / 8 + ca.sin(2 * t) / 4 + ca.sin(4 * t) / 32,
+    }[k]
+
+
+def side_face_integral(soil: Soil, wheel: Wheel, c: Contact, lo, hi):
+    """int_lo^hi R_b(h(theta)) r cos(theta) dtheta [N]: passive side-face resistance by vertical slices.
+
+    A vertical slice of the wheel's side face at x = r sin(theta) reaches the
+    rim at depth h = r (cos theta - cos theta_1) below the surface and carries
+    R_b(h) dx (Hegedus' force per unit length of a wall of depth h, as in
+    :func:`side_wall_bulldozing`), dx = r cos(theta) dtheta. Integrated along
+    the rim through its lowest point this is the whole submerged face, also for
+    a sinkage beyond the axle (theta > 90 deg: dx < 0 removes the part of each
+    slice above the upper rim). Ishigami's form uses the arm r - h cos(theta)
+    instead, which agrees for shallow contact but turns negative beyond the axle.
+    Exact: a polynomial of degree 3 in u = cos(theta), integrated term by term.
+    """
+    d1, d2 = side_wall_coefficients(soil)
+    r, cc = wheel.radius, ca.cos(c.theta_1)
+    a, q = d1 * soil.cohesion, 0.5 * d1 * d2 * soil.weight_density
+    h = [-r * cc, r]  # coefficients of h in powers of u
+    rb = _poly_add(_poly_scale(h, a), _poly_scale(_poly_mul(h, h), q))  # R_b(u)
+    poly = _poly_mul(rb, [0, r])  # R_b(u) r u
+    return sum(coef * (_cos_power_integral(k, hi) - _cos_power_integral(k, lo)) for k, coef in enumerate(poly))
+
+
+def _poly_mul(p, q):
+    out = [0] * (len(p) + len(q) - 1)
+    for i, a in enumerate(p):
+        for j, b in enumerate(q):
+            out[i + j] = out[i + j] + a * b
+    return out
+
+
+def _poly_add(p, q):
+    n = max(len(p), len(q))
+    return [(p[i] if i < len(p) else 0) + (q[i] if i < len(q) else 0) for i in range(n)]
+
+
+def _poly_scale(p, k):
+    return [k * a for a in p]
+
+
+def slip_angle_side_face(soil: Soil, wheel: Wheel, c: Contact):
+    """Side-face bulldozing magnitude [N] with ``soil.sideways_contact`` (docs/wheel.md).
+
+    The front of the face, [theta_2, theta_1], always meets the soil (as in
+    Ishigami's term); its rear, [-theta_1, theta_2], meets fresh soil as the
+    travel turns sideways, weighted sin^2(beta) (0 in the wheel's own rut at
+    beta = 0, the whole face at 90 deg).
+    """
+    front = side_face_integral(soil, wheel, c, c.theta_2, c.theta_1)
+    rear = side_face_integral(soil, wheel, c, -c.theta_1, c.theta_2)
+    return front + ca.sin(c.slip_angle) ** 2 * rear

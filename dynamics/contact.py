@@ -25,6 +25,9 @@ from .params import Soil, Wheel
 #: Blend width of the slip-ratio clip in theta_m and in slip-sinkage [-].
 SLIP_WIDTH = 0.02
 
+#: Blend width of |sin beta| in the sideways exit angle [-].
+SLIP_ANGLE_WIDTH = 0.02
+
 #: Largest sinkage, as a fraction of the wheel diameter, that slip-sinkage may reach.
 MAX_SINKAGE_FRACTION = 0.999
 
@@ -48,6 +51,8 @@ class Contact:
         beta [rad].
     shear_radius : float
         R = r + h_g [m], where the grouser tips shear the soil.
+    exponent : float or expr
+        Sinkage exponent n at this slip (:func:`sinkage_exponent`) [-].
     """
 
     sinkage: object
@@ -57,6 +62,7 @@ class Contact:
     spin_ratio: object
     slip_angle: object
     shear_radius: float
+    exponent: object
 
 
 def shear_radius(wheel: Wheel) -> float:
@@ -78,15 +84,30 @@ def entry_angle(wheel: Wheel, sinkage):
     return _acos_one_minus(1.0, sinkage, wheel.radius)
 
 
-def exit_angle(soil: Soil, wheel: Wheel, sinkage):
+def exit_angle(soil: Soil, wheel: Wheel, sinkage, slip_angle=0.0, ops: Ops | None = None):
     """theta_2 = -acos(1 - lambda z0 / r) [rad], lambda = soil.rebound_ratio.
 
     lambda = 0 gives theta_2 = 0 exactly (and no acos(1), whose derivative is
     infinite): a branch on a parameter, not on the state.
+
+    With ``soil.sideways_contact`` the rear of the rim meets fresh soil as the
+    travel turns sideways: lambda' = lambda + (1 - lambda) sin^2(beta), so the
+    contact is symmetric (theta_2 = -theta_1) at beta = 90 deg. Written as
+    theta_2 = -2 asin(sqrt(lambda' / 2) sqrt(z0 / r)); for lambda = 0,
+    sqrt(lambda') = |sin beta| (smooth |.| in the smooth variant).
     """
-    if soil.rebound_ratio == 0:
+    lam = soil.rebound_ratio
+    fixed = isinstance(lam, (int, float))
+    if soil.sideways_contact:
+        sb = ca.sin(slip_angle)
+        if fixed and lam == 0:
+            root = ops.abs(sb, SLIP_ANGLE_WIDTH) if ops is not None else ca.fabs(sb)
+        else:
+            root = ca.sqrt(lam + (1 - lam) * sb * sb)
+        return -2 * ca.asin(ca.fmin(root * ca.sqrt(sinkage / (2 * wheel.radius)), 1.0))
+    if fixed and lam == 0:
         return 0.0 * sinkage
-    return -_acos_one_minus(soil.rebound_ratio, sinkage, wheel.radius)
+    return -_acos_one_minus(lam, sinkage, wheel.radius)
 
 
 def peak_angle(soil: Soil, theta_1, slip_ratio, ops: Ops):
@@ -112,10 +133,32 @@ def dynamic_sinkage(soil: Soil, wheel: Wheel, static_sinkage, slip_ratio, ops: O
     return ops.min(h, MAX_SINKAGE_FRACTION * wheel.diameter, 1e-4)
 
 
+def sinkage_exponent(soil: Soil, slip_ratio, slip_angle, ops: Ops):
+    """n = n0 + n1 max(s, 0) + n2 max(-s, 0) + n3 (1 - cos beta) [-] (docs/wheel.md, "Sinkage exponent").
+
+    Ding, Gao, Deng, Iagnemma, J. Terramechanics 48(1), 2011: the exponent of
+    the pressure-sinkage law grows with slip (soil under a slipping wheel is
+    excavated and loosened, so it carries less at the same depth), n = n0 + n1 s.
+    The seed paper's authors calibrate a separate braking coefficient n2 on
+    |s| (the header of data/wheel_testbed_trials.csv). The slip-angle term
+    n3 (1 - cos beta) is this package's extension: a wheel turning at the
+    speed of travel (s = 0) slips along its heading by v (1 - cos beta), the
+    heading slip ratio of Ishigami et al. (2007) at s = 0, so the soil under it
+    is loosened as under driving slip; the form is even and C-infinity in beta
+    (sin^2(beta) fitted the testbed trials worse, docs/wheel.md). A constant
+    exponent (all coefficients 0) returns the float n0.
+    """
+    if not soil.exponent_varies:
+        return soil.sinkage_exponent
+    return (soil.sinkage_exponent + soil.exponent_driving * ops.relu(slip_ratio, SLIP_WIDTH)
+            + soil.exponent_braking * ops.relu(-slip_ratio, SLIP_WIDTH)
+            + soil.exponent_lateral * (1 - ca.cos(slip_angle)))
+
+
 def contact(soil: Soil, wheel: Wheel, sinkage, slip_ratio, slip_angle, ops: Ops) -> Contact:
     """Contact geometry and kinematics at a given sinkage [m], slip ratio [-], slip angle [rad]."""
     theta_1 = entry_angle(wheel, sinkage)
-    theta_2 = exit_angle(soil, wheel, sinkage)
+    theta_2 = exit_angle(soil, wheel, sinkage, slip_angle, ops)
     theta_m = peak_angle(soil, theta_1, slip_ratio, ops)
     return Contact(
         sinkage=sinkage,
@@ -125,4 +168,5 @@ def contact(soil: Soil, wheel: Wheel, sinkage, slip_ratio, slip_angle, ops: Ops)
         spin_ratio=spin_ratio(slip_ratio, ops),
         slip_angle=slip_angle,
         shear_radius=shear_radius(wheel),
+        exponent=sinkage_exponent(soil, slip_ratio, slip_angle, ops),
     )

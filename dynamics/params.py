@@ -15,6 +15,8 @@ from .errors import check_range
 
 DEG = math.pi / 180.0
 GRAVITY = 9.81  # m/s^2, Earth: the paper's testbed
+#: Largest sinkage exponent at any slip (Bekker's sinkage estimate needs n < 3) [-].
+MAX_EXPONENT = 2.8
 
 
 @dataclass(frozen=True)
@@ -47,6 +49,24 @@ class Soil:
     slip_sinkage : float
         c4 in h = h0 + c4 s (dissertation eq. 3.29) [m]; used only when the
         slip-sinkage option is switched on.
+    exponent_driving, exponent_braking, exponent_lateral : float
+        n1, n2, n3 of the slip-dependent sinkage exponent
+        n = n0 + n1 max(s, 0) + n2 max(-s, 0) + n3 (1 - cos beta) [-], n0 =
+        ``sinkage_exponent`` (Ding et al., J. Terramechanics 48(1), 2011, for
+        n1; the braking term as calibrated by the seed paper's authors; the
+        lateral term is this package's extension to slip angle, see
+        docs/wheel.md). All 0 (a constant exponent) unless a preset sets them.
+    sideways_contact : bool
+        Contact and bulldozing of a wheel whose travel turns sideways
+        (docs/wheel.md, "Sideways contact"): the rear of the rim and of the
+        side face meet fresh soil with weight sin^2(beta) (exit angle
+        theta_2 = -acos(1 - lambda' z0 / r), lambda' = lambda + (1 - lambda)
+        sin^2(beta); side-face bulldozing by vertical slices over the whole
+        submerged face), and the frontal wedge is pushed by the advance
+        v cos(beta) of the front face (frontal bulldozing times cos(beta),
+        after the dissertation's decomposition along the motion, eq. 3.33).
+        False (the classical geometry) for the published presets, which were
+        identified with it.
     name, source : str
         Preset name and bibliographic source of the values.
     """
@@ -63,6 +83,10 @@ class Soil:
     c2: float = 0.15
     rebound_ratio: float = 0.0
     slip_sinkage: float = 0.0
+    exponent_driving: float = 0.0
+    exponent_braking: float = 0.0
+    exponent_lateral: float = 0.0
+    sideways_contact: bool = False
     name: str = "custom"
     source: str = ""
 
@@ -81,6 +105,23 @@ class Soil:
         check_range(f"{p}.c2", self.c2, -1, 1)
         check_range(f"{p}.rebound_ratio", self.rebound_ratio, 0, 1)
         check_range(f"{p}.slip_sinkage", self.slip_sinkage, 0, 0.5, unit="m")
+        check_range(f"{p}.exponent_driving", self.exponent_driving, -1, 1)
+        check_range(f"{p}.exponent_braking", self.exponent_braking, -1, 1.5)
+        check_range(f"{p}.exponent_lateral", self.exponent_lateral, -1, 1.5)
+        check_range(f"{p}.largest sinkage exponent n0 + max(n1, n2) + n3", self.largest_exponent,
+                    0.2, MAX_EXPONENT)
+
+    @property
+    def largest_exponent(self):
+        """n0 + max(n1, n2, 0) + max(n3, 0): the largest sinkage exponent over all slips [-]."""
+        return self.sinkage_exponent + max(self.exponent_driving, self.exponent_braking, 0.0) \
+            + max(self.exponent_lateral, 0.0)
+
+    @property
+    def exponent_varies(self) -> bool:
+        """True if the sinkage exponent depends on slip (any of n1, n2, n3 nonzero, or symbolic)."""
+        return any(not isinstance(v, (int, float)) or v != 0
+                   for v in (self.exponent_driving, self.exponent_braking, self.exponent_lateral))
 
     @classmethod
     def from_table(
@@ -111,6 +152,23 @@ class Soil:
 
     def replace(self, **changes) -> "Soil":
         return replace(self, **changes)
+
+    def with_symbols(self, **symbols) -> "Soil":
+        """A copy whose named fields are casadi expressions (unvalidated).
+
+        For building the wheel physics as a function of soil parameters
+        (calibration, :mod:`planner.calibrate`): the physics reads every field
+        through casadi operations, so a field may be a symbol. The result is not
+        a valid preset: never hash it into a cached Function, and validate the
+        numbers it is evaluated at by building a real :class:`Soil` from them.
+        """
+        unknown = set(symbols) - set(self.__dataclass_fields__)
+        if unknown:
+            raise ValueError(f"soil has no field {', '.join(sorted(unknown))}")
+        out = object.__new__(Soil)
+        for name in self.__dataclass_fields__:
+            object.__setattr__(out, name, symbols.get(name, getattr(self, name)))
+        return out
 
     def to_dict(self) -> dict:
         return asdict(self)

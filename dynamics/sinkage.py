@@ -36,10 +36,13 @@ MAX_LOG_STEP = 1.0
 MAX_SINKAGE_FRACTION = 1 - 1e-6
 
 
-def bekker_sinkage(soil: Soil, wheel: Wheel, load):
-    """Bekker's rigid-wheel sinkage [m] under ``load`` [N] (start of the Newton iteration)."""
-    n = soil.sinkage_exponent
-    k = pressure_modulus(soil, wheel) * grouser_stress_factor(soil, wheel)
+def bekker_sinkage(soil: Soil, wheel: Wheel, load, exponent=None):
+    """Bekker's rigid-wheel sinkage [m] under ``load`` [N] (start of the Newton iteration).
+
+    ``exponent``: n at the state (:func:`dynamics.contact.sinkage_exponent`); default n0.
+    """
+    n = soil.sinkage_exponent if exponent is None else exponent
+    k = pressure_modulus(soil, wheel) * grouser_stress_factor(soil, wheel, n)
     scale = (3 - n) * k * wheel.width * math.sqrt(2 * wheel.radius)
     return (3 * load / scale) ** (2 / (2 * n + 1))
 

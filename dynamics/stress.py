@@ -35,7 +35,6 @@ Conventions (decided for the package, stated once here)
 
 from __future__ import annotations
 
-import math
 
 import casadi as ca
 
@@ -46,6 +45,9 @@ from .params import Soil, Wheel
 #: Blend width of the smooth floor in (cos theta - cos theta_1)^n [-].
 POWER_FLOOR_WIDTH = 1e-4
 
+#: Floor of the base of x^n when n is an expression (keeps d/dn finite) [-].
+EXPONENT_BASE_FLOOR = 1e-200
+
 #: Blend width of sign/abs of the shear displacement, as a fraction of K [-].
 SHEAR_WIDTH_FRACTION = 0.01
 
@@ -55,21 +57,35 @@ def pressure_modulus(soil: Soil, wheel: Wheel) -> float:
     return soil.k_c / wheel.width + soil.k_phi
 
 
-def grouser_stress_factor(soil: Soil, wheel: Wheel) -> float:
-    """mu (R / r)^n + (1 - mu) [-]: the grouser blend of the normal stress (module docstring)."""
+def grouser_stress_factor(soil: Soil, wheel: Wheel, exponent=None) -> float:
+    """mu (R / r)^n + (1 - mu) [-]: the grouser blend of the normal stress (module docstring).
+
+    ``exponent`` is n at the state (:func:`dynamics.contact.sinkage_exponent`); default n0.
+    """
+    n = soil.sinkage_exponent if exponent is None else exponent
     mu = wheel.grouser_tip_ratio
     ratio = (wheel.radius + wheel.grouser_height) / wheel.radius
-    return mu * ratio ** soil.sinkage_exponent + (1 - mu)
+    return mu * ratio ** n + (1 - mu)
+
+
+def _is_number(x) -> bool:
+    """True for a plain number (a preset's parameter); False for a casadi symbol (calibration)."""
+    return isinstance(x, (int, float))
 
 
 def bekker_power(x, n: float, ops: Ops):
     """x^n for x >= 0 [-]; a smooth floor keeps pow finite and C2 at x = 0 for non-integer n."""
-    if float(n).is_integer():
-        return x ** int(n)  # polynomial: smooth as it is, and x >= 0 in its region
-    if ops.is_smooth:
-        # floor at w log 2 > 0 rather than 0: (softplus)^n has bounded derivatives of all orders
-        return ops.relu(x, POWER_FLOOR_WIDTH) ** n
-    return ca.fmax(x, 0) ** n
+    if _is_number(n):
+        if float(n).is_integer():
+            return x ** int(n)  # polynomial: smooth as it is, and x >= 0 in its region
+        if ops.is_smooth:
+            # floor at w log 2 > 0 rather than 0: (softplus)^n has bounded derivatives of all orders
+            return ops.relu(x, POWER_FLOOR_WIDTH) ** n
+        return ca.fmax(x, 0) ** n
+    # n is an expression (slip-dependent exponent, or a fitted symbol): d(x^n)/dn = x^n log x needs
+    # x > 0, and the softplus underflows to 0 far below the floor, so the base is floored at a tiny value
+    base = ops.relu(x, POWER_FLOOR_WIDTH) if ops.is_smooth else ca.fmax(x, 0)
+    return ca.fmax(base, EXPONENT_BASE_FLOOR) ** n
 
 
 def equivalent_angle(c: Contact, theta, ops: Ops):
@@ -91,8 +107,9 @@ def normal_stress(soil: Soil, wheel: Wheel, c: Contact, theta, ops: Ops, *, rear
     """
     angle = equivalent_angle(c, theta, ops) if rear else theta
     x = ca.cos(angle) - ca.cos(c.theta_1)
-    k = pressure_modulus(soil, wheel) * grouser_stress_factor(soil, wheel)
-    return k * wheel.radius ** soil.sinkage_exponent * bekker_power(x, soil.sinkage_exponent, ops)
+    n = c.exponent
+    k = pressure_modulus(soil, wheel) * grouser_stress_factor(soil, wheel, n)
+    return k * wheel.radius ** n * bekker_power(x, n, ops)
 
 
 def shear_displacement(c: Contact, theta):
@@ -111,7 +128,7 @@ def mobilised_fraction(j, modulus: float, ops: Ops):
 def shear_stresses(soil: Soil, c: Contact, theta, sigma, ops: Ops):
     """(tau_x, tau_y) [Pa] at theta for the normal stress sigma there (Mohr-Coulomb limit)."""
     jx, jy = shear_displacement(c, theta)
-    limit = soil.cohesion + sigma * math.tan(soil.friction_angle)
+    limit = soil.cohesion + sigma * ca.tan(soil.friction_angle)
     return (
         limit * mobilised_fraction(jx, soil.shear_modulus_x, ops),
         limit * mobilised_fraction(jy, soil.shear_modulus_y, ops),

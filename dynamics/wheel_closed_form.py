@@ -32,7 +32,7 @@ import math
 import casadi as ca
 
 from .branching import Ops
-from .contact import Contact, contact
+from .contact import Contact, contact, sinkage_exponent
 from .params import Soil, Wheel
 from .sinkage import bekker_sinkage, load_function, newton_sinkage
 from .wheel_forces import Moments, Profile, assemble, profile
@@ -88,5 +88,6 @@ def closed_form_state(soil: Soil, wheel: Wheel, sinkage, slip_ratio, slip_angle,
 
 def closed_form_sinkage(soil: Soil, wheel: Wheel, load, slip_ratio, slip_angle, ops: Ops):
     """Sinkage [m] with closed-form Fz = load [N]: Bekker's estimate + unrolled Newton steps."""
+    start = bekker_sinkage(soil, wheel, load, sinkage_exponent(soil, slip_ratio, slip_angle, ops))
     return newton_sinkage(load_function(closed_form_state, soil, wheel, ops), wheel, load, slip_ratio, slip_angle,
-                          bekker_sinkage(soil, wheel, load), CLOSED_FORM_NEWTON_STEPS, ops)
+                          start, CLOSED_FORM_NEWTON_STEPS, ops)
