@@ -94,14 +94,20 @@ def exit_angle(soil: Soil, wheel: Wheel, sinkage, slip_angle=0.0, ops: Ops | Non
     travel turns sideways: lambda' = lambda + (1 - lambda) sin^2(beta), so the
     contact is symmetric (theta_2 = -theta_1) at beta = 90 deg. Written as
     theta_2 = -2 asin(sqrt(lambda' / 2) sqrt(z0 / r)); for lambda = 0,
-    sqrt(lambda') = |sin beta| (smooth |.| in the smooth variant).
+    sqrt(lambda') = |sin beta| (x^2 / sqrt(x^2 + w^2) in the smooth variant: exactly 0
+    at beta = 0, within 1 % from beta = 10 deg at sharpness 1).
     """
     lam = soil.rebound_ratio
     fixed = isinstance(lam, (int, float))
     if soil.sideways_contact:
         sb = ca.sin(slip_angle)
         if fixed and lam == 0:
-            root = ops.abs(sb, SLIP_ANGLE_WIDTH) if ops is not None else ca.fabs(sb)
+            if ops is not None and ops.is_smooth:
+                # |x| ~ x^2 / sqrt(x^2 + w^2): 0 with zero slope at 0, relative error w^2 / (2 x^2)
+                w = SLIP_ANGLE_WIDTH / ops.sharpness
+                root = sb * sb / ca.sqrt(sb * sb + w * w)
+            else:
+                root = ca.fabs(sb)
         else:
             root = ca.sqrt(lam + (1 - lam) * sb * sb)
         return -2 * ca.asin(ca.fmin(root * ca.sqrt(sinkage / (2 * wheel.radius)), 1.0))

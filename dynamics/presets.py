@@ -29,12 +29,31 @@ Soils
 ``sandy-loam``
     Wong (2008), Table 2.3, sandy loam (11 % moisture): n 0.7, k_c 5.27,
     k_phi 1515.04, c 1.7 kPa, phi 29 deg, K 0.025 m; density 1700 kg/m^3.
+``testbed-sand``
+    The seed paper's authors' calibration of their testbed sand for the K10
+    testbed wheel, from the header of ``data/wheel_testbed_trials.csv``
+    (their public repository robomechanics/3d-terramechanics): lumped
+    k = 8000 kN/m^(n+2) (stored as k_phi, k_c = 0), n = n0 + n1 s driving,
+    n0 + n2 |s| braking with n0 1.46, n1 0.01, n2 0.74, c 1 kPa, phi 29 deg,
+    K 0.021 m (both directions), density 1330 kg/m^3. Where the model cannot
+    take it: the authors tuned the peak-stress angle per slip angle (values
+    not given; Ishigami's c1 0.4, c2 0.15 are used), and their 3-D model's
+    contact geometry is approximated by ``sideways_contact`` (on).
+``testbed-calibrated``
+    Fitted by ``trenchplan calibrate`` to the 108 trials of
+    ``data/wheel_testbed_trials.csv`` (k10-testbed wheel, base testbed-sand,
+    sideways contact on); the command and the fit report are in README.md
+    ("Wheel model against the testbed trials").
 
 Wheels
 ------
 ``k10-mini``
     Seed paper Table I: r 48 mm, b 50 mm, h_g 5 mm, zeta 0.1; mu = 0.1
     (the notes' grouser blend; zeta already includes mu).
+``k10-testbed``
+    The seed paper's authors' testbed wheel (header of
+    ``data/wheel_testbed_trials.csv`` and shared notes): r 58 mm to the rim,
+    b 50 mm, h_g 5 mm, mu 0.1, zeta 0.2.
 
 Rovers
 ------
@@ -81,6 +100,20 @@ SOILS: dict[str, Soil] = {
         density=1700.0, name="sandy-loam",
         source="Wong, Theory of Ground Vehicles, 4th ed. 2008, Table 2.3",
     ),
+    "testbed-sand": Soil.from_table(
+        phi_deg=29.0, c_kpa=1.0, n=1.46, k_c_table=0.0, k_phi_table=8000.0, K=0.021,
+        density=1330.0, exponent_driving=0.01, exponent_braking=0.74, sideways_contact=True, name="testbed-sand",
+        source="the seed paper's authors' calibration of their testbed sand, header of "
+        "data/wheel_testbed_trials.csv (robomechanics/3d-terramechanics)",
+    ),
+    "testbed-calibrated": Soil.from_table(
+        phi_deg=36.33, c_kpa=0.0, n=1.459, k_c_table=0.0, k_phi_table=20456.0, K=0.03051, K_y=0.02979,
+        density=1330.0, c1=0.5853, c2=-0.1397, exponent_driving=0.2712, exponent_braking=0.0,
+        exponent_lateral=1.069, sideways_contact=True, name="testbed-calibrated",
+        source="trenchplan calibrate data/wheel_testbed_trials.csv --wheel k10-testbed --soil testbed-sand "
+        "--fit k_phi,sinkage_exponent,friction_angle,cohesion,shear_modulus_x,shear_modulus_y,c1,c2,"
+        "exponent_driving,exponent_braking,exponent_lateral (values to 4 digits; README)",
+    ),
 }
 
 WHEELS: dict[str, Wheel] = {
@@ -88,6 +121,11 @@ WHEELS: dict[str, Wheel] = {
         radius=0.048, width=0.050, grouser_height=0.005, grouser_tip_ratio=0.1,
         grouser_fill=0.1, name="k10-mini",
         source="Pavlov & Johnson, ICRA 2019, Table I (K10 mini wheel)",
+    ),
+    "k10-testbed": Wheel(
+        radius=0.058, width=0.050, grouser_height=0.005, grouser_tip_ratio=0.1,
+        grouser_fill=0.2, name="k10-testbed",
+        source="the seed paper's authors' testbed wheel, header of data/wheel_testbed_trials.csv",
     ),
 }
 

@@ -77,11 +77,33 @@ def region_moments(soil: Soil, wheel: Wheel, c: Contact, lo, hi, ops: Ops, *, re
     return Moments(s_cos, s_sin, x_cos, x_sin, x_one, y_one, w_one)
 
 
+def fit_pieces(soil: Soil) -> int:
+    """Quadratic fits per region: 1 (Jia et al.), 2 for a soil with the issue-13 terms.
+
+    A slip-dependent exponent and the sideways contact make contacts wide (the
+    rear region reaches -theta_1 at 90 deg, the trials sink beyond the axle),
+    where one quadratic per region misses the reference by a few per cent;
+    two halves per region keep the agreement of tests/test_wheel_accuracy.py
+    (docs/wheel.md) at twice the stress evaluations. The classical presets keep
+    one piece (unchanged numbers). A branch on parameters, not on the state.
+    """
+    return 2 if (soil.sideways_contact or soil.exponent_varies) else 1
+
+
+def _pieces_moments(soil, wheel, c, lo, hi, ops, *, rear: bool, pieces: int) -> Moments:
+    edges = [lo + (hi - lo) * k / pieces for k in range(pieces + 1)]
+    total = region_moments(soil, wheel, c, edges[0], edges[1], ops, rear=rear)
+    for a, b in zip(edges[1:-1], edges[2:]):
+        total = total + region_moments(soil, wheel, c, a, b, ops, rear=rear)
+    return total
+
+
 def closed_form_state(soil: Soil, wheel: Wheel, sinkage, slip_ratio, slip_angle, ops: Ops) -> dict:
     """Wheel outputs at a given sinkage [m], slip ratio [-], slip angle [rad], in closed form."""
     c = contact(soil, wheel, sinkage, slip_ratio, slip_angle, ops)
-    m = region_moments(soil, wheel, c, c.theta_2, c.theta_m, ops, rear=True) + region_moments(
-        soil, wheel, c, c.theta_m, c.theta_1, ops, rear=False
+    k = fit_pieces(soil)
+    m = _pieces_moments(soil, wheel, c, c.theta_2, c.theta_m, ops, rear=True, pieces=k) + _pieces_moments(
+        soil, wheel, c, c.theta_m, c.theta_1, ops, rear=False, pieces=k
     )
     return assemble(soil, wheel, c, m, ops)
 

@@ -50,8 +50,13 @@ def test_no_lateral_force_without_slip_angle(name, variant):
     assert np.all(out["Fy"] == 0.0)
 
 
+#: Presets with a constant sinkage exponent: with n = n(s) the stress at a fixed sinkage changes with s
+#: (a loosening law lowers it), so Fx and T at a fixed sinkage need not rise with s.
+CONSTANT_EXPONENT = sorted(k for k, v in SOILS.items() if not v.exponent_varies)
+
+
 @pytest.mark.parametrize("model", MODELS)
-@pytest.mark.parametrize("name", sorted(SOILS))
+@pytest.mark.parametrize("name", CONSTANT_EXPONENT)
 def test_drawbar_pull_and_torque_rise_with_slip_at_fixed_peak_angle(name, model):
     """With theta_m fixed (c2 = 0) the shear at every angle grows with s, so Fx and T do.
 
@@ -68,7 +73,7 @@ def test_drawbar_pull_and_torque_rise_with_slip_at_fixed_peak_angle(name, model)
             assert np.all(np.diff(out["torque"]) > 0), (z, b)
 
 
-@pytest.mark.parametrize("name", sorted(SOILS))
+@pytest.mark.parametrize("name", CONSTANT_EXPONENT)
 def test_drawbar_pull_and_torque_rise_with_slip_with_preset_peak_angle(name):
     s = np.linspace(-1, 0.95, 40)
     for z in (0.004, 0.012):
@@ -124,8 +129,11 @@ def test_smooth_matches_exact_away_from_branch_points(model):
     for name, s_ in SOILS.items():
         ex = evaluate_wheel(s_, WHEEL, slip_ratio=s, slip_angle=b, sinkage=z, model=model)
         sm = evaluate_wheel(s_, WHEEL, slip_ratio=s, slip_angle=b, sinkage=z, model=model, ops=SMOOTH)
+        # the testbed soils' steep exponents (n up to 2.8) make Fx at 80 deg a small difference of large
+        # terms (-0.09 N), where the smooth floors shift it by 0.015 N
+        atol = 0.02 if s_.exponent_varies else 0.01
         for k in WHEEL_OUTPUTS:
-            np.testing.assert_allclose(sm[k], ex[k], rtol=0.01, atol=0.01, err_msg=f"{name} {k}")
+            np.testing.assert_allclose(sm[k], ex[k], rtol=0.01, atol=atol, err_msg=f"{name} {k}")
 
 
 def _jacobian_check(f: ca.Function, x0: np.ndarray, rtol: float) -> None:

@@ -1,0 +1,121 @@
+"""The slip-dependent sinkage exponent and the sideways contact (docs/wheel.md, issue 13)."""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from dynamics.branching import EXACT, Ops
+from dynamics.bulldozing import frontal_bulldozing, side_face_integral, side_wall_coefficients
+from dynamics.contact import contact, sinkage_exponent
+from dynamics.errors import ParameterError
+from dynamics.presets import SOILS, soil, wheel
+from dynamics.wheel import MODELS, evaluate_wheel, wheel_function
+
+WHEEL = wheel("k10-testbed")
+SAND = soil("testbed-sand")
+SIDEWAYS = soil("icra2019").replace(sideways_contact=True)
+
+
+def test_constant_exponent_is_the_float_n0():
+    assert sinkage_exponent(soil("icra2019"), ca.SX.sym("s"), ca.SX.sym("b"), EXACT) == 1.0
+
+
+@pytest.mark.parametrize("s, beta, n", [(0.5, 0.0, 1.46 + 0.005), (-0.5, 0.0, 1.46 + 0.37), (0.0, 0.0, 1.46),
+                                        (-1.0, 0.0, 1.46 + 0.74)])
+def test_exponent_law(s, beta, n):
+    assert float(sinkage_exponent(SAND, s, beta, EXACT)) == pytest.approx(n, abs=1e-12)
+    lateral = SAND.replace(exponent_lateral=0.5)
+    assert float(sinkage_exponent(lateral, 0.0, np.pi / 3, EXACT)) == pytest.approx(1.46 + 0.25, abs=1e-12)
+
+
+def test_exponent_range_is_checked():
+    with pytest.raises(ParameterError, match="largest sinkage exponent"):
+        SAND.replace(sinkage_exponent=2.0, exponent_braking=1.0)
+
+
+@pytest.mark.parametrize("model", MODELS)
+def test_braking_exponent_makes_the_wheel_sink_deeper(model):
+    """A loosening law (n grows with |s|) carries less at a given depth: the sinkage from load grows."""
+    base = SAND.replace(exponent_braking=0.0)
+    z = [evaluate_wheel(base.replace(exponent_braking=n2), WHEEL, slip_ratio=-0.5, slip_angle=0.0, load=15.0,
+                        model=model)["sinkage"] for n2 in (0.0, 0.1, 0.2, 0.3)]
+    assert np.all(np.diff(np.ravel(z)) > 0)
+
+
+@pytest.mark.parametrize("name", sorted(SOILS))
+def test_sideways_contact_changes_nothing_without_slip_angle(name):
+    s = np.linspace(-1, 0.9, 7)
+    kw = dict(slip_ratio=s, slip_angle=0.0, sinkage=0.02, model="reference")
+    off = evaluate_wheel(SOILS[name].replace(sideways_contact=False), WHEEL, **kw)
+    on = evaluate_wheel(SOILS[name].replace(sideways_contact=True), WHEEL, **kw)
+    for k in off:
+        np.testing.assert_allclose(on[k], off[k], rtol=1e-12, atol=1e-12)
+
+
+def test_sideways_contact_is_symmetric_at_ninety_degrees():
+    """At beta = 90 deg the rear rim meets fresh soil: theta_2 = -theta_1, and no frontal wedge."""
+    out = evaluate_wheel(SIDEWAYS, WHEEL, slip_ratio=0.3, slip_angle=np.pi / 2, sinkage=0.03, model="reference")
+    assert float(out["exit_angle"]) == pytest.approx(-float(out["entry_angle"]), rel=1e-12)
+    assert abs(float(out["bulldozing"])) < 1e-12 * float(frontal_bulldozing(SIDEWAYS, WHEEL, 0.03))
+    # the rear contact grows with the slip angle
+    th2 = [float(contact(SIDEWAYS, WHEEL, 0.03, 0.3, b, EXACT).theta_2) for b in np.radians([0, 30, 60, 90])]
+    assert th2[0] == 0.0 and np.all(np.diff(th2) < 0)
+
+
+def test_side_face_integral_matches_quadrature_and_grows_with_sinkage():
+    d1, d2 = side_wall_coefficients(SIDEWAYS)
+    r, prev = WHEEL.radius, 0.0
+    for z in (0.005, 0.03, 0.058, 0.09, 0.11):
+        c = contact(SIDEWAYS, WHEEL, z, 0.0, 0.5, EXACT)
+        t1 = float(c.theta_1)
+        th = np.linspace(-t1, t1, 40001)
+        h = r * (np.cos(th) - np.cos(t1))
+        f = d1 * (SIDEWAYS.cohesion * h + 0.5 * d2 * SIDEWAYS.weight_density * h * h) * r * np.cos(th)
+        exact = float(side_face_integral(SIDEWAYS, WHEEL, c, -c.theta_1, c.theta_1))
+        assert exact == pytest.approx(np.trapezoid(f, th), rel=1e-6)
+        assert exact > prev  # the submerged face only grows, also beyond the axle
+        prev = exact
+
+
+def test_side_face_adds_lateral_force_at_high_slip_angle():
+    kw = dict(slip_ratio=0.0, slip_angle=np.radians(80), sinkage=0.05, model="reference")
+    on = evaluate_wheel(SIDEWAYS, WHEEL, **kw)
+    off = evaluate_wheel(SIDEWAYS.replace(sideways_contact=False), WHEEL, **kw)
+    assert float(on["Fy"]) > float(off["Fy"]) > 0
+
+
+@pytest.mark.parametrize("model", MODELS)
+@pytest.mark.parametrize("variant", ["exact", "smooth"])
+def test_sideways_mirror_in_slip_angle(model, variant):
+    ops = EXACT if variant == "exact" else Ops.smooth(1.0)
+    s, b = np.meshgrid([-0.8, 0.0, 0.5], np.radians([10, 45, 90]))
+    plus = evaluate_wheel(SAND, WHEEL, slip_ratio=s, slip_angle=b, load=15.0, ops=ops, model=model)
+    minus = evaluate_wheel(SAND, WHEEL, slip_ratio=s, slip_angle=-b, load=15.0, ops=ops, model=model)
+    np.testing.assert_allclose(minus["Fy"], -plus["Fy"], rtol=1e-9, atol=1e-12)
+    assert np.all(plus["Fy"] > 0)
+    for k in ("sinkage", "Fx", "Fz", "torque", "bulldozing", "exit_angle"):
+        np.testing.assert_allclose(minus[k], plus[k], rtol=1e-9, atol=1e-12)
+
+
+def test_smooth_variant_has_finite_derivatives_at_zero_slip_and_slip_angle():
+    f = wheel_function(SAND, WHEEL, given="sinkage", ops=Ops.smooth(1.0))
+    z, s, b = ca.SX.sym("z"), ca.SX.sym("s"), ca.SX.sym("b")
+    out = f(z, s, b)
+    jac = ca.Function("j", [z, s, b], [ca.jacobian(ca.vertcat(*out[3:6]), ca.vertcat(z, s, b))])
+    for point in [(0.02, 0.0, 0.0), (0.03, -1.0, 0.0), (0.07, 0.0, np.pi / 2)]:
+        assert np.all(np.isfinite(np.asarray(jac(*point))))
+
+
+def test_closed_form_agrees_with_reference_on_the_testbed_wheel():
+    """Fixed sinkage up to the axle (two fit pieces per region for these soils, docs/wheel.md)."""
+    s, b = (a.ravel() for a in np.meshgrid([-1.0, -0.5, 0.0, 0.5, 0.9], np.radians([0, 30, 60, 90]), indexing="ij"))
+    for soil_ in (SAND, soil("testbed-calibrated")):
+        z = np.linspace(0.005, WHEEL.radius, 12)
+        cf = evaluate_wheel(soil_, WHEEL, slip_ratio=s[:, None], slip_angle=b[:, None], sinkage=z[None, :])
+        ref = evaluate_wheel(soil_, WHEEL, slip_ratio=s[:, None], slip_angle=b[:, None], sinkage=z[None, :],
+                             model="reference")
+        for k in ("Fx", "Fy", "Fz"):
+            err = np.abs(cf[k] - ref[k])
+            assert np.all(err <= np.maximum(0.01 * np.abs(ref[k]), 0.1)), (soil_.name, k, err.max())
