@@ -37,6 +37,7 @@ import casadi as ca
 import numpy as np
 
 from dynamics.branching import EXACT, Ops
+from dynamics.errors import InputError
 from dynamics.params import DEG, MAX_EXPONENT, Soil, Wheel
 from dynamics.wheel import evaluate_wheel
 from dynamics.wheel_closed_form import closed_form_state
@@ -45,10 +46,8 @@ from dynamics.wheel_closed_form import closed_form_state
 TRIAL_COLUMNS = ("slip_angle_deg", "slip_ratio", "load_N", "Fx_N", "Fy_N", "sinkage_mm")
 
 
-class CalibrationInputError(ValueError):
+class CalibrationInputError(InputError):
     """Bad calibration input (file, column, parameter name): one line, exit status 2."""
-
-    is_input_error = True
 
 
 @dataclass(frozen=True)
@@ -154,25 +153,62 @@ def load_trials(path: str) -> Trials:
 
 # -- prediction on the exact model --------------------------------------------------------------
 
-#: Relative load residual above which a trial counts as not carried by the model [-].
-CARRY_TOLERANCE = 1e-3
+#: Sinkage grid of the root scan, as fractions of the wheel diameter (lowest root first).
+SCAN_FRACTIONS = np.linspace(0.004, 0.99, 120)
+
+
+def lowest_sinkage(soil: Soil, wheel: Wheel, trials: Trials, *, model: str = "reference", ops: Ops = EXACT
+                   ) -> np.ndarray:
+    """The lowest sinkage z0 [m] at which the model's Fz reaches each trial's load (NaN: never below 2 r).
+
+    The wheel sinks until the soil first carries it. Fz(z0) of a braked wheel
+    is negative at shallow sinkage (the front shear pulls it down) and may have
+    a ceiling, so the Newton iteration of :func:`dynamics.wheel.sinkage_from_load`
+    can miss a root or jump to a deeper one; here Fz is scanned on a grid of
+    sinkages (the model's casadi.Function, mapped) and the first crossing is
+    refined by bisection (grid bookkeeping in numpy, physics in casadi).
+    """
+    s = np.minimum(trials.slip_ratio, 0.999)
+    z = SCAN_FRACTIONS * wheel.diameter
+    fz = evaluate_wheel(soil, wheel, slip_ratio=s[:, None], slip_angle=trials.slip_angle[:, None],
+                        sinkage=z[None, :], model=model, ops=ops)["Fz"]
+    above = fz >= trials.load[:, None]
+    found = above.any(axis=1)
+    k = np.where(found, above.argmax(axis=1), 1)
+    lo = np.where(k > 0, z[np.maximum(k - 1, 0)], 1e-6)
+    hi = z[k]
+    for _ in range(40):  # bisection to ~1e-14 m
+        mid = 0.5 * (lo + hi)
+        f = evaluate_wheel(soil, wheel, slip_ratio=s, slip_angle=trials.slip_angle, sinkage=mid, model=model,
+                           ops=ops)["Fz"]
+        up = f >= trials.load
+        hi, lo = np.where(up, mid, hi), np.where(up, lo, mid)
+    return np.where(found, hi, np.nan)
 
 
 def predict(soil: Soil, wheel: Wheel, trials: Trials, *, model: str = "reference", ops: Ops = EXACT) -> dict:
-    """Model outputs at the trials' loads, in the measured quantities.
+    """Model outputs at the trials' loads, in the measured quantities (exact reference model by default).
 
-    Returns arrays ``Fx`` (force along the heading, frontal bulldozing included),
-    ``Fy``, ``sinkage`` (grouser tips, m), ``Fz`` and ``carried`` (the model's
-    sinkage balances the load to :data:`CARRY_TOLERANCE`).
+    The sinkage is :func:`lowest_sinkage`. Returns arrays ``Fx`` (force along
+    the heading, frontal bulldozing included), ``Fy``, ``sinkage`` (grouser
+    tips, m), ``Fz`` and ``carried``. A trial the model cannot carry below 2 r
+    is evaluated at the sinkage of its largest Fz and flagged ``carried=False``.
     """
-    out = evaluate_wheel(soil, wheel, slip_ratio=np.minimum(trials.slip_ratio, 0.999),
-                         slip_angle=trials.slip_angle, load=trials.load, model=model, ops=ops)
+    s = np.minimum(trials.slip_ratio, 0.999)
+    z = lowest_sinkage(soil, wheel, trials, model=model, ops=ops)
+    carried = np.isfinite(z)
+    if not carried.all():
+        grid = SCAN_FRACTIONS * wheel.diameter
+        fz = evaluate_wheel(soil, wheel, slip_ratio=s[:, None], slip_angle=trials.slip_angle[:, None],
+                            sinkage=grid[None, :], model=model, ops=ops)["Fz"]
+        z = np.where(carried, z, grid[np.argmax(fz, axis=1)])
+    out = evaluate_wheel(soil, wheel, slip_ratio=s, slip_angle=trials.slip_angle, sinkage=z, model=model, ops=ops)
     return {
         "Fx": out["Fx"] - out["bulldozing"],
         "Fy": out["Fy"],
         "sinkage": out["sinkage"] + wheel.grouser_height,
         "Fz": out["Fz"],
-        "carried": np.abs(out["Fz"] - trials.load) <= CARRY_TOLERANCE * trials.load,
+        "carried": carried,
     }
 
 
@@ -325,3 +361,186 @@ def fit(trials: Trials, wheel: Wheel, base: Soil, names, *, settings: FitSetting
             best = (j, soil, pred)
     assert best is not None
     return FitResult(soil=best[1], names=names, objective=best[0], starts=records, prediction=best[2])
+
+
+# -- cross-validation, report, plots --------------------------------------------------------------
+
+def cross_validate(trials: Trials, wheel: Wheel, base: Soil, names, *, settings: FitSettings = FitSettings()
+                   ) -> list[dict]:
+    """Leave one slip angle out: fit on the others, predict the left-out angle on the exact model.
+
+    Returns one row per slip angle: the left-out RMS (:func:`rms_rows` of the
+    left-out trials, group "all") and the fitted values.
+    """
+    rows = []
+    for a in np.unique(trials.slip_angle_deg):
+        out = trials.slip_angle_deg == a
+        res = fit(trials.subset(~out), wheel, base, names, settings=settings)
+        left = trials.subset(out)
+        row = rms_rows(left, predict(res.soil, wheel, left))[-1]
+        rows.append({**row, "group": f"{a:g} deg left out",
+                     "values": {n: float(getattr(res.soil, n)) for n in names}})
+    return rows
+
+
+def _fmt_value(name: str, v: float) -> str:
+    r = FIT_RANGES.get(name)
+    return f"{v * r.scale:.5g} {r.unit}".strip() if r else f"{v:.5g}"
+
+
+def rms_table(rows_before: list[dict], rows_after: list[dict] | None = None,
+              labels: tuple[str, str] = ("before", "after")) -> str:
+    """Markdown table of RMS errors (Fx, Fy [N], sinkage [mm]) per group, before and after."""
+    if rows_after is None:
+        head = "| group | trials | not carried | Fx [N] | Fy [N] | sinkage [mm] |\n|---|---:|---:|---:|---:|---:|\n"
+        return head + "".join(f"| {r['group']} | {r['trials']} | {r['not_carried']} | {r['Fx']:.2f} | {r['Fy']:.2f} "
+                              f"| {r['sinkage_mm']:.1f} |\n" for r in rows_before)
+    b, a = labels
+    head = (f"| group | trials | Fx {b} | Fx {a} | Fy {b} | Fy {a} | sinkage {b} | sinkage {a} "
+            f"| not carried {b} | not carried {a} |\n|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n")
+    return head + "".join(
+        f"| {p['group']} | {p['trials']} | {p['Fx']:.2f} | {q['Fx']:.2f} | {p['Fy']:.2f} | {q['Fy']:.2f} "
+        f"| {p['sinkage_mm']:.1f} | {q['sinkage_mm']:.1f} | {p['not_carried']} | {q['not_carried']} |\n"
+        for p, q in zip(rows_before, rows_after))
+
+
+def not_carried_lines(trials: Trials, pred: dict) -> list[str]:
+    """One line per trial the model cannot carry (its sinkage from load does not balance the load)."""
+    out = []
+    for i in np.flatnonzero(~pred["carried"]):
+        out.append(f"slip angle {trials.slip_angle_deg[i]:g} deg, s = {trials.slip_ratio[i]:.3f}, "
+                   f"load {trials.load[i]:.1f} N: model carries {pred['Fz'][i]:.2f} N at "
+                   f"{1e3 * pred['sinkage'][i]:.1f} mm")
+    return out
+
+
+def report_text(trials: Trials, wheel: Wheel, base: Soil, result: FitResult, settings: FitSettings,
+                cv_rows: list[dict] | None = None) -> str:
+    """The calibration report (markdown): parameters, RMS before/after, not-carried trials, starts, CV."""
+    before = predict(base, wheel, trials)
+    after = result.prediction
+    lines = [f"# Calibration of soil '{result.soil.name}' against {trials.source}", "",
+             f"Wheel {wheel.name} (r {wheel.radius * 1e3:g} mm, b {wheel.width * 1e3:g} mm, h_g "
+             f"{wheel.grouser_height * 1e3:g} mm); base soil {base.name}; {len(trials)} trials. Weighted least "
+             f"squares: sigma_F {settings.sigma_force:g} N, sigma_z {settings.sigma_sinkage * 1e3:g} mm, load "
+             f"sigma {settings.sigma_load:g} N; IPOPT on the smooth closed form (sharpness {settings.sharpness:g}), "
+             f"{len(result.starts)} starts, best start chosen and everything below evaluated on the exact "
+             "reference model from the measured load.", "",
+             "| parameter | base | fitted | range |", "|---|---:|---:|---|"]
+    for n in result.names:
+        r = FIT_RANGES[n]
+        lines.append(f"| {n} | {_fmt_value(n, getattr(base, n))} | {_fmt_value(n, getattr(result.soil, n))} "
+                     f"| [{_fmt_value(n, r.lo)}, {_fmt_value(n, r.hi)}]{' log' if r.log else ''} |")
+    lines += ["", "RMS error (model - measured) per slip angle and per driving (s >= 0) / braking:", "",
+              rms_table(rms_rows(trials, before), rms_rows(trials, after), (base.name, "fitted"))]
+    for label, pred in (("base", before), ("fitted", after)):
+        nc = not_carried_lines(trials, pred)
+        lines.append(f"Trials the {label} model cannot carry: {len(nc)}" + (":" if nc else "."))
+        lines += [f"- {x}" for x in nc]
+        lines.append("")
+    lines += ["| start | IPOPT status | NLP objective | exact objective |", "|---:|---|---:|---:|"]
+    for i, s in enumerate(result.starts):
+        lines.append(f"| {i} | {s['status']} | {s['nlp_objective']:.5g} | {s['exact_objective']:.5g} |")
+    if cv_rows:
+        lines += ["", "Leave-one-slip-angle-out cross-validation (fit on the other slip angles, RMS on the "
+                  "left-out one, exact model):", "", rms_table(cv_rows)]
+    return "\n".join(lines) + "\n"
+
+
+def plot_parity(trials: Trials, before: dict, after: dict, labels: tuple[str, str] = ("base", "fitted")):
+    """Measured against predicted Fx, Fy [N] and sinkage [mm], base (grey) and fitted (by slip angle)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 3, figsize=(13, 4.3))
+    angles = np.unique(trials.slip_angle_deg)
+    for ax, key, unit, k in zip(axes, ("Fx", "Fy", "sinkage"), ("N", "N", "mm"), (1, 1, 1e3)):
+        meas = getattr(trials, key) * k
+        ax.scatter(meas, before[key] * k, s=10, c="0.7", label=labels[0])
+        for a in angles:
+            m = trials.slip_angle_deg == a
+            ax.scatter(meas[m], after[key][m] * k, s=14, label=f"{labels[1]}, {a:g} deg")
+        nc = ~after["carried"]
+        if nc.any():
+            ax.scatter(meas[nc], after[key][nc] * k, s=60, facecolors="none", edgecolors="r", label="not carried")
+        lo, hi = min(meas.min(), (after[key] * k).min()), max(meas.max(), (after[key] * k).max())
+        ax.plot([lo, hi], [lo, hi], "k:", lw=1)
+        name = {"Fx": "force along the heading Fx", "Fy": "lateral force Fy", "sinkage": "sinkage (grouser tips)"}[key]
+        ax.set_xlabel(f"measured {name} [{unit}]")
+        ax.set_ylabel(f"model [{unit}]")
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=7)
+    fig.tight_layout()
+    return fig
+
+
+def plot_force_slip(trials: Trials, wheel: Wheel, soils: dict[str, Soil]):
+    """Per slip angle: measured Fx, Fy, sinkage against slip ratio, model lines at the angle's mean load."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    angles = np.unique(trials.slip_angle_deg)
+    fig, axes = plt.subplots(3, len(angles), figsize=(3.6 * len(angles), 8.5), sharex=True, squeeze=False)
+    s = np.linspace(-1, 0.95, 60)
+    for j, a in enumerate(angles):
+        m = trials.slip_angle_deg == a
+        load = float(trials.load[m].mean())
+        for name, soil in soils.items():
+            out = evaluate_wheel(soil, wheel, slip_ratio=s, slip_angle=a * DEG, load=load, model="reference")
+            carried = np.abs(out["Fz"] - load) <= 1e-3 * load
+            curves = (out["Fx"] - out["bulldozing"], out["Fy"], 1e3 * (out["sinkage"] + wheel.grouser_height))
+            for i, y in enumerate(curves):
+                axes[i, j].plot(s, np.where(carried, y, np.nan), label=name)
+        for i, (key, k) in enumerate((("Fx", 1), ("Fy", 1), ("sinkage", 1e3))):
+            axes[i, j].plot(trials.slip_ratio[m], getattr(trials, key)[m] * k, "k.", label="measured")
+            axes[i, j].grid(alpha=0.3)
+        axes[0, j].set_title(f"slip angle {a:g} deg (model at {load:.1f} N)")
+        axes[2, j].set_xlabel("slip ratio s")
+    for i, lab in enumerate(("Fx (with bulldozing) [N]", "Fy [N]", "sinkage [mm]")):
+        axes[i, 0].set_ylabel(lab)
+    axes[0, 0].legend(fontsize=7)
+    fig.tight_layout()
+    return fig
+
+
+def calibrate_file(trials_path: str, wheel: Wheel, base: Soil, names, out: str, *,
+                   settings: FitSettings = FitSettings(), cross_validation: bool = False,
+                   name: str | None = None) -> dict:
+    """The ``trenchplan calibrate`` job: fit, write the soil file, the report and the plots.
+
+    Files (atomically): ``out`` (the fitted soil, :mod:`planner.soil_file`),
+    ``<out stem>_report.md``, ``<out stem>_parity.png``,
+    ``<out stem>_force_slip.png``. Returns {"result", "report", "paths"}.
+    """
+    from pathlib import Path
+
+    from planner.io import atomic_savefig, atomic_write_text
+    from planner.soil_file import write_soil_file
+
+    trials = load_trials(trials_path)
+    names = _check_names(base, names)
+    outp = Path(out)
+    name = name or outp.stem
+    source = (f"trenchplan calibrate {trials_path} --wheel {wheel.name} --soil {base.name} "
+              f"--fit {','.join(names)}")
+    result = fit(trials, wheel, base, names, settings=settings, name=name, source=source)
+    cv = cross_validate(trials, wheel, base, names, settings=settings) if cross_validation else None
+    report = report_text(trials, wheel, base, result, settings, cv)
+    stem = outp.with_suffix("")
+    paths = {"soil": write_soil_file(outp, result.soil, f"Soil fitted by {source}\n"
+                                                       f"(exact-model objective {result.objective:.6g}; report "
+                                                       f"{stem.name}_report.md)"),
+             "report": atomic_write_text(f"{stem}_report.md", report)}
+    import matplotlib.pyplot as plt
+
+    fig = plot_parity(trials, predict(base, wheel, trials), result.prediction, (base.name, name))
+    paths["parity"] = atomic_savefig(fig, f"{stem}_parity.png")
+    plt.close(fig)
+    fig = plot_force_slip(trials, wheel, {base.name: base, name: result.soil})
+    paths["force_slip"] = atomic_savefig(fig, f"{stem}_force_slip.png")
+    plt.close(fig)
+    return {"result": result, "report": report, "paths": paths, "cross_validation": cv}

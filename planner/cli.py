@@ -44,6 +44,7 @@ COMMANDS = {
     "solve": "Solve a YAML schedule problem and write result.json, schedule.csv and plots.",
     "plot": "Redraw the plots of a result.json.",
     "batch": "Solve many specs, folders and sweeps on a local process pool or on Dask.",
+    "calibrate": "Fit soil parameters to measured single-wheel trials; write the soil file, report, plots.",
 }
 
 

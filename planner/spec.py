@@ -11,6 +11,7 @@ values, or a preset with overrides::
 
     soil: lunar                                  # a preset
     soil: {preset: lunar, cohesion: 500}         # a preset with an override
+    soil: {file: soil.yaml}                      # a soil file (trenchplan calibrate --out)
     rover: {preset: k10-mini, wheel: {preset: k10-mini, width: 0.06}}
 
 Range checks of physical parameters are the ones of :mod:`dynamics.params`
@@ -106,9 +107,14 @@ def _pair_ordered(v: tuple[float, float]) -> tuple[float, float]:
 # ---------------------------------------------------------------- physical parameters
 
 class SoilSpec(_Model):
-    """Soil: a preset name, explicit :class:`dynamics.params.Soil` fields, or a preset with overrides."""
+    """Soil: a preset name, explicit :class:`dynamics.params.Soil` fields, or a preset or file with overrides.
+
+    ``file`` is a soil YAML file (the same keys, as written by ``trenchplan
+    calibrate --out``; :mod:`planner.soil_file`), relative to the spec's folder.
+    """
 
     preset: str | None = None
+    file: str | None = None
     friction_angle_deg: Real | None = None
     cohesion: Real | None = None
     sinkage_exponent: Real | None = None
@@ -121,18 +127,38 @@ class SoilSpec(_Model):
     c2: Real | None = None
     rebound_ratio: Real | None = None
     slip_sinkage: Real | None = None
+    exponent_driving: Real | None = None
+    exponent_braking: Real | None = None
+    exponent_lateral: Real | None = None
+    sideways_contact: Annotated[bool, Strict()] | None = None
     name: str | None = None
+    source: str | None = None
+
+    @model_validator(mode="after")
+    def _one_base(self):
+        if self.preset is not None and self.file is not None:
+            raise PydanticCustomError("soil_base", "give preset or file, not both")
+        return self
 
     def overrides(self) -> dict[str, float]:
         """Soil dataclass fields (SI, radians) set in the spec."""
-        out = {k: v for k, v in self.model_dump(exclude={"preset", "friction_angle_deg"}).items()
+        out = {k: v for k, v in self.model_dump(exclude={"preset", "file", "friction_angle_deg"}).items()
                if v is not None}
         if self.friction_angle_deg is not None:
             out["friction_angle"] = self.friction_angle_deg * DEG
         return out
 
-    def build(self) -> Soil:
+    def build(self, folder: str | Path | None = None) -> Soil:
+        """The Soil; a relative ``file`` is read from ``folder`` (the spec's folder; default the working one)."""
         changes = self.overrides()
+        if self.file is not None:
+            from planner.soil_file import load_soil_file
+
+            path = Path(self.file)
+            if folder is not None and not path.is_absolute():
+                path = Path(folder) / path
+            base = load_soil_file(path)
+            return base.replace(**changes) if changes else base
         if self.preset is None:
             required = ("friction_angle", "cohesion", "sinkage_exponent", "k_c", "k_phi",
                         "shear_modulus_x", "shear_modulus_y")
@@ -141,10 +167,11 @@ class SoilSpec(_Model):
                 raise _Missing("soil", missing)
             return Soil(**changes)
         base = _preset("soil", presets.soil, self.preset)
+        source = changes.pop("source", None)
         if not changes:
-            return base
+            return base if source is None else base.replace(source=source)
         changed = ", ".join(sorted(changes))
-        return base.replace(source=f"{base.source}; overridden in spec: {changed}", **changes)
+        return base.replace(source=source or f"{base.source}; overridden in spec: {changed}", **changes)
 
 
 class WheelSpec(_Model):
@@ -515,7 +542,7 @@ class Spec(_Model):
     def to_problem(self) -> Problem:
         """The typed :class:`Problem` (SI, radians). Raises :class:`SpecError` with the YAML path."""
         try:
-            soil = self.soil.build()
+            soil = self.soil.build(Path(self._source).parent)
             rover = self.rover.build()
         except ParameterError as exc:
             raise self._parameter_error(exc) from None

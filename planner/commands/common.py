@@ -14,7 +14,7 @@ class UsageError(InputError):
 
 def add_wheel_state_arguments(p: argparse.ArgumentParser, *, slip_angle_required: bool) -> None:
     """--soil, --wheel, exactly one of --load / --sinkage, --slip, --slip-angle-deg, --smooth, --sharpness."""
-    p.add_argument("--soil", default="icra2019", help="soil preset (default icra2019)")
+    p.add_argument("--soil", default="icra2019", help="soil preset or soil YAML file (default icra2019)")
     p.add_argument("--wheel", default="k10-mini", help="wheel preset (default k10-mini)")
     given = p.add_mutually_exclusive_group(required=True)
     given.add_argument("--load", type=float, metavar="N", help="vertical load on the wheel [N]: sinkage from the wheel model")

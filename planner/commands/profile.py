@@ -26,12 +26,13 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from dynamics.params import DEG
-    from dynamics.presets import soil, wheel
+    from dynamics.presets import wheel
     from dynamics.trench import DEFAULT_TRENCH_MODEL, sinkage_for_load, trench_profile
+    from planner.soil_file import soil_from_argument
 
     if args.out is not None:  # before any work
         check_output_file(args.out, "--out", FIGURE_SUFFIXES)
-    s, w = soil(args.soil), wheel(args.wheel)
+    s, w = soil_from_argument(args.soil), wheel(args.wheel)
     ops = ops_from_args(args, "profile")
     beta = args.slip_angle_deg * DEG
     h0 = args.sinkage

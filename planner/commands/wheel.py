@@ -42,12 +42,13 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from dynamics.params import DEG
-    from dynamics.presets import soil, wheel
+    from dynamics.presets import wheel
+    from planner.soil_file import soil_from_argument
     from dynamics.wheel import evaluate_wheel
 
     ops = ops_from_args(args, "wheel")
     out = evaluate_wheel(
-        soil(args.soil), wheel(args.wheel), slip_ratio=args.slip, slip_angle=args.slip_angle_deg * DEG,
+        soil_from_argument(args.soil), wheel(args.wheel), slip_ratio=args.slip, slip_angle=args.slip_angle_deg * DEG,
         sinkage=args.sinkage, load=args.load, ops=ops, model=args.model, slip_sinkage=args.slip_sinkage,
     )
     values = {k: float(v) for k, v in out.items()}

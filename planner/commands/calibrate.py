@@ -1,0 +1,56 @@
+"""``trenchplan calibrate TRIALS.csv --wheel W --soil BASE --fit a,b,... --out soil.yaml``.
+
+Weighted least-squares fit of the listed soil parameters to measured
+single-wheel trials (:func:`planner.calibrate.calibrate_file`). Writes the
+fitted soil (usable as ``soil: {file: soil.yaml}`` in a spec and as
+``--soil soil.yaml``), ``<stem>_report.md`` and two PNGs beside it; prints the
+report. Exit status 0, or 2 for bad input.
+"""
+
+from __future__ import annotations
+
+import argparse
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    from planner.calibrate import FIT_RANGES, FitSettings
+
+    d = FitSettings()
+    p.add_argument("trials", help="trials CSV (data/wheel_testbed_trials.csv has the columns)")
+    p.add_argument("--wheel", required=True, help="wheel preset of the trials")
+    p.add_argument("--soil", required=True, help="base soil: preset or soil YAML file")
+    p.add_argument("--fit", required=True, metavar="NAME,...",
+                   help="comma-separated soil parameters to fit: " + ", ".join(FIT_RANGES))
+    p.add_argument("--out", required=True, metavar="SOIL.yaml", help="fitted soil file to write")
+    p.add_argument("--name", help="name of the fitted soil (default: the file's stem)")
+    p.add_argument("--starts", type=int, default=d.starts, help=f"multi-start count (default {d.starts})")
+    p.add_argument("--sigma-force", type=float, default=d.sigma_force, metavar="N",
+                   help=f"force weight 1/sigma^2 [N] (default {d.sigma_force:g})")
+    p.add_argument("--sigma-sinkage-mm", type=float, default=d.sigma_sinkage * 1e3, metavar="MM",
+                   help=f"sinkage weight 1/sigma^2 [mm] (default {d.sigma_sinkage * 1e3:g})")
+    p.add_argument("--cross-validate", action="store_true",
+                   help="also leave each slip angle out in turn (one more fit per slip angle)")
+
+
+def run(args: argparse.Namespace) -> int:
+    from dynamics.presets import wheel
+    from planner.calibrate import FitSettings, calibrate_file
+    from planner.commands.common import UsageError
+    from planner.io import check_output_file
+    from planner.soil_file import soil_from_argument
+
+    check_output_file(args.out, "--out", (".yaml", ".yml"))  # before any work
+
+    if not 1 <= args.starts <= 100:
+        raise UsageError(f"trenchplan calibrate: --starts = {args.starts}: allowed [1, 100]")
+    for flag, v in (("--sigma-force", args.sigma_force), ("--sigma-sinkage-mm", args.sigma_sinkage_mm)):
+        if not v > 0:
+            raise UsageError(f"trenchplan calibrate: {flag} = {v:g}: allowed (0, inf)")
+    settings = FitSettings(sigma_force=args.sigma_force, sigma_sinkage=args.sigma_sinkage_mm * 1e-3,
+                           starts=args.starts)
+    names = [n.strip() for n in args.fit.split(",") if n.strip()]
+    out = calibrate_file(args.trials, wheel(args.wheel), soil_from_argument(args.soil), names, args.out,
+                         settings=settings, cross_validation=args.cross_validate, name=args.name)
+    print(out["report"], end="")
+    print(f"wrote {', '.join(str(p) for p in out['paths'].values())}")
+    return 0

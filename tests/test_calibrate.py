@@ -1,0 +1,158 @@
+"""`trenchplan calibrate`, the trials file, soil files (`soil: {file:}`, `--soil file.yaml`)."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from dynamics.params import DEG
+from dynamics.presets import soil, wheel
+from planner.calibrate import (FIT_RANGES, CalibrationInputError, FitSettings, Trials, fit, load_trials,
+                               lowest_sinkage, predict, rms_rows)
+from planner.cli import main
+from planner.soil_file import SoilFileError, load_soil_file, soil_from_argument, write_soil_file
+
+ROOT = Path(__file__).resolve().parents[1]
+TRIALS = ROOT / "data" / "wheel_testbed_trials.csv"
+WHEEL = wheel("k10-testbed")
+HEADER = "slip_angle_deg,slip_ratio,load_N,Fx_N,Fy_N,sinkage_mm\n"
+
+
+def synthetic(soil_, angles=(0, 45), slips=(-0.5, 0.0, 0.4, 0.8), load=15.0) -> Trials:
+    """Trials measured on the exact reference model itself."""
+    b, s = (a.ravel() for a in np.meshgrid(np.radians(angles), slips, indexing="ij"))
+    t = Trials(slip_angle=b, slip_ratio=s, load=np.full(b.shape, load), Fx=0 * b, Fy=0 * b, sinkage=0 * b)
+    p = predict(soil_, WHEEL, t)
+    return Trials(slip_angle=b, slip_ratio=s, load=t.load, Fx=p["Fx"], Fy=p["Fy"], sinkage=p["sinkage"])
+
+
+def write_csv(path: Path, t: Trials) -> Path:
+    rows = "".join(f"{a / DEG:g},{s:.6f},{w:.6f},{fx:.6f},{fy:.6f},{z * 1e3:.6f}\n"
+                   for a, s, w, fx, fy, z in zip(t.slip_angle, t.slip_ratio, t.load, t.Fx, t.Fy, t.sinkage))
+    path.write_text("# synthetic trials\n" + HEADER + rows)
+    return path
+
+
+def test_shipped_trials_load():
+    t = load_trials(str(TRIALS))
+    assert len(t) == 108
+    assert sorted(set(t.slip_angle_deg)) == [0, 30, 60, 90]
+    assert "k = 8e3 kN/m^(n+2)" in t.header  # the authors' calibration travels with the data
+    assert 0.01 < t.sinkage.min() < t.sinkage.max() < 0.1
+
+
+@pytest.mark.parametrize("text, match", [
+    ("a,b\n1,2\n", "first data line"),
+    (HEADER + "0,0.1,x,1,1,1\n", "not numeric"),
+    (HEADER + "120,0.1,10,1,1,1\n", "slip_angle_deg = 120"),
+    (HEADER + "0,0.1,-3,1,1,1\n", "load_N"),
+    (HEADER, "no trials"),
+])
+def test_bad_trials_files_are_one_line_errors(tmp_path, text, match):
+    p = tmp_path / "t.csv"
+    p.write_text(text)
+    with pytest.raises(CalibrationInputError, match=match):
+        load_trials(str(p))
+
+
+def test_lowest_sinkage_carries_the_load_and_is_the_lowest_root():
+    t = synthetic(soil("testbed-sand"))
+    z = lowest_sinkage(soil("testbed-sand"), WHEEL, t)
+    p = predict(soil("testbed-sand"), WHEEL, t)
+    assert p["carried"].all()
+    np.testing.assert_allclose(p["Fz"], t.load, rtol=1e-9)
+    # no shallower sinkage carries the load
+    from dynamics.wheel import evaluate_wheel
+    below = evaluate_wheel(soil("testbed-sand"), WHEEL, slip_ratio=t.slip_ratio[:, None],
+                           slip_angle=t.slip_angle[:, None], sinkage=z[:, None] * np.linspace(0.05, 0.999, 30),
+                           model="reference")["Fz"]
+    assert np.all(below < t.load[:, None])
+
+
+def test_fit_recovers_the_parameters_that_made_the_trials():
+    truth = soil("testbed-sand").replace(k_phi=5.0e6, friction_angle=34 * DEG)
+    t = synthetic(truth)
+    base = soil("testbed-sand")
+    res = fit(t, WHEEL, base, ["k_phi", "friction_angle"], settings=FitSettings(starts=1))
+    assert res.soil.k_phi == pytest.approx(5.0e6, rel=0.03)
+    assert res.soil.friction_angle / DEG == pytest.approx(34.0, abs=0.3)
+    before, after = rms_rows(t, predict(base, WHEEL, t))[-1], rms_rows(t, res.prediction)[-1]
+    assert after["Fx"] < 0.1 * before["Fx"] and after["Fy"] < 0.1 * before["Fy"]
+    assert all(FIT_RANGES[n].lo <= getattr(res.soil, n) <= FIT_RANGES[n].hi for n in res.names)
+
+
+def test_fit_rejects_unknown_parameter_names():
+    with pytest.raises(CalibrationInputError, match="fit = 'colour' is unknown"):
+        fit(synthetic(soil("testbed-sand")), WHEEL, soil("testbed-sand"), ["colour"])
+
+
+def test_soil_file_round_trip_and_use(tmp_path):
+    s = soil("testbed-calibrated")
+    path = write_soil_file(tmp_path / "s.yaml", s, "a comment\nsecond line")
+    assert path.read_text().startswith("# a comment\n# second line\n")
+    back = load_soil_file(path)
+    for k in s.__dataclass_fields__:
+        a, b = getattr(s, k), getattr(back, k)
+        assert a == pytest.approx(b, rel=1e-12) if isinstance(a, float) else a == b, k
+    assert soil_from_argument(str(path)) == back
+    assert soil_from_argument("lunar") == soil("lunar")
+
+
+@pytest.mark.parametrize("text, match", [
+    ("cohesion: [1]\n", "cohesion"),
+    ("preset: lunar\ncohesion: -5\n", "cohesion"),
+    ("friction_angle_deg: 30\n", "missing"),
+    ("file: other.yaml\n", "cannot name another file"),
+    ("- 1\n", "mapping"),
+])
+def test_bad_soil_files_are_one_line_errors(tmp_path, text, match):
+    p = tmp_path / "s.yaml"
+    p.write_text(text)
+    with pytest.raises(SoilFileError, match=match):
+        load_soil_file(p)
+
+
+def test_spec_takes_a_soil_file_relative_to_the_spec(tmp_path):
+    from planner.spec import load_problem
+
+    write_soil_file(tmp_path / "fitted.yaml", soil("testbed-calibrated"))
+    spec = (ROOT / "problems" / "k10-rear.yaml").read_text()
+    lines = [ln for ln in spec.splitlines() if not ln.startswith("soil:")]
+    (tmp_path / "p.yaml").write_text("soil: {file: fitted.yaml, cohesion: 123}\n" + "\n".join(lines) + "\n")
+    problem = load_problem(tmp_path / "p.yaml")
+    assert problem.soil.k_phi == soil("testbed-calibrated").k_phi
+    assert problem.soil.cohesion == 123
+    (tmp_path / "q.yaml").write_text("soil: {file: missing.yaml}\n" + "\n".join(lines) + "\n")
+    assert main(["solve", str(tmp_path / "q.yaml"), "--out", str(tmp_path / "o")]) == 2
+
+
+def test_cli_wheel_takes_a_soil_file(tmp_path, capsys):
+    write_soil_file(tmp_path / "s.yaml", soil("lunar"))
+    assert main(["wheel", "--soil", str(tmp_path / "s.yaml"), "--load", "10", "--slip", "0.2", "--json"]) == 0
+    from_file = capsys.readouterr().out
+    assert main(["wheel", "--soil", "lunar", "--load", "10", "--slip", "0.2", "--json"]) == 0
+    assert capsys.readouterr().out == from_file
+    assert main(["wheel", "--soil", str(tmp_path / "none.yaml"), "--load", "10", "--slip", "0.2"]) == 2
+    assert "no such file" in capsys.readouterr().err
+
+
+def test_cli_calibrate_writes_soil_report_and_plots(tmp_path, capsys):
+    truth = soil("testbed-sand").replace(k_phi=5.0e6)
+    csv = write_csv(tmp_path / "t.csv", synthetic(truth, angles=(30,), slips=(-0.3, 0.2, 0.6)))
+    out = tmp_path / "fit" / "soil.yaml"
+    code = main(["calibrate", str(csv), "--wheel", "k10-testbed", "--soil", "testbed-sand", "--fit", "k_phi",
+                 "--out", str(out), "--starts", "1"])
+    assert code == 0
+    text = capsys.readouterr().out
+    assert "| 30 deg |" in text and "not carried" in text
+    fitted = load_soil_file(out)
+    assert fitted.k_phi == pytest.approx(5.0e6, rel=0.03) and fitted.name == "soil"
+    for suffix in ("_report.md", "_parity.png", "_force_slip.png"):
+        assert (out.parent / f"soil{suffix}").stat().st_size > 0
+    assert main(["calibrate", str(csv), "--wheel", "k10-testbed", "--soil", "testbed-sand", "--fit", "k_phi,nope",
+                 "--out", str(out)]) == 2
+    assert "fit = 'nope' is unknown" in capsys.readouterr().err
+    assert not math.isnan(fitted.k_phi)
