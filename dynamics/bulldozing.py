@@ -41,7 +41,7 @@ import math
 
 import casadi as ca
 
-from .contact import Contact
+from .contact import SLIP_ANGLE_WIDTH, Contact
 from .params import Soil, Wheel
 
 
@@ -89,6 +89,28 @@ def side_wall_bulldozing(soil: Soil, wheel: Wheel, c: Contact, theta):
     h = r * (ca.cos(theta) - ca.cos(c.theta_1))
     rb = d1 * (soil.cohesion * h + 0.5 * d2 * soil.weight_density * h * h)
     return rb * (r - h * ca.cos(theta))
+
+
+def bulldozing_along_travel(frontal, side_face, slip_angle, ops):
+    """(against the heading, along the axle) [N] of the bulldozing resultant R_t against the travel.
+
+    Each face pushes its wedge in proportion to its advance into the soil
+    (the dissertation's decomposition of bulldozing along the motion, eq.
+    3.33): R_t = B cos(beta) + S |sin beta|, B the frontal term (eq. 3.32), S
+    the side face (:func:`slip_angle_side_face`). R_t acts against the
+    direction of travel: R_t cos(beta) against the heading, R_t sin(beta)
+    along the axle (positive to the wheel's right for beta > 0, odd in beta).
+    |sin beta| is x^2 / sqrt(x^2 + w^2) in the smooth variant (0 with zero
+    slope at beta = 0, w = SLIP_ANGLE_WIDTH / sharpness).
+    """
+    sb, cb = ca.sin(slip_angle), ca.cos(slip_angle)
+    if ops.is_smooth:
+        w = SLIP_ANGLE_WIDTH / ops.sharpness
+        abs_sb = sb * sb / ca.sqrt(sb * sb + w * w)
+    else:
+        abs_sb = ca.fabs(sb)
+    total = frontal * cb + side_face * abs_sb
+    return total * cb, total * sb
 
 
 def _cos_power_integral(k: int, theta):

@@ -62,11 +62,10 @@ class Soil:
         side face meet fresh soil with weight sin^2(beta) (exit angle
         theta_2 = -acos(1 - lambda' z0 / r), lambda' = lambda + (1 - lambda)
         sin^2(beta); side-face bulldozing by vertical slices over the whole
-        submerged face), and the frontal wedge is pushed by the advance
-        v cos(beta) of the front face (frontal bulldozing times cos(beta),
-        after the dissertation's decomposition along the motion, eq. 3.33).
-        False (the classical geometry) for the published presets, which were
-        identified with it.
+        submerged face), and the bulldozing resultant B cos(beta) + S |sin beta|
+        acts against the travel (after the dissertation's decomposition along
+        the motion, eq. 3.33). False (the classical geometry) for the
+        published presets, which were identified with it.
     name, source : str
         Preset name and bibliographic source of the values.
     """

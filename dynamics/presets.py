@@ -42,8 +42,12 @@ Soils
 ``testbed-calibrated``
     Fitted by ``trenchplan calibrate`` to the 108 trials of
     ``data/wheel_testbed_trials.csv`` (k10-testbed wheel, base testbed-sand,
-    sideways contact on); the command and the fit report are in README.md
-    ("Wheel model against the testbed trials").
+    sideways contact on; 12 parameters, 4 starts): phi 36.86 deg, c 0,
+    n0 1.506, k 10984 kN/m^(n+2), K_x 35.3 mm, K_y 34.1 mm, c1 0.495,
+    c2 -0.3 (its bound), lambda 0.066, n1 0.335, n2 0, n3 0.959 (the largest
+    exponent at its bound 2.8). The command, the fit report and the
+    cross-validation are in README.md ("Wheel model against the testbed
+    trials").
 
 Wheels
 ------
@@ -107,12 +111,12 @@ SOILS: dict[str, Soil] = {
         "data/wheel_testbed_trials.csv (robomechanics/3d-terramechanics)",
     ),
     "testbed-calibrated": Soil.from_table(
-        phi_deg=36.33, c_kpa=0.0, n=1.459, k_c_table=0.0, k_phi_table=20456.0, K=0.03051, K_y=0.02979,
-        density=1330.0, c1=0.5853, c2=-0.1397, exponent_driving=0.2712, exponent_braking=0.0,
-        exponent_lateral=1.069, sideways_contact=True, name="testbed-calibrated",
+        phi_deg=36.86, c_kpa=0.0, n=1.50576, k_c_table=0.0, k_phi_table=10984.0, K=0.03532, K_y=0.03414,
+        density=1330.0, c1=0.4951, c2=-0.3, rebound_ratio=0.0656, exponent_driving=0.33536,
+        exponent_braking=0.0, exponent_lateral=0.95887, sideways_contact=True, name="testbed-calibrated",
         source="trenchplan calibrate data/wheel_testbed_trials.csv --wheel k10-testbed --soil testbed-sand "
         "--fit k_phi,sinkage_exponent,friction_angle,cohesion,shear_modulus_x,shear_modulus_y,c1,c2,"
-        "exponent_driving,exponent_braking,exponent_lateral (values to 4 digits; README)",
+        "rebound_ratio,exponent_driving,exponent_braking,exponent_lateral (rounded; README)",
     ),
 }
 

@@ -31,7 +31,7 @@ from typing import NamedTuple
 
 import casadi as ca
 
-from .bulldozing import frontal_bulldozing, side_wall_bulldozing, slip_angle_side_face
+from .bulldozing import bulldozing_along_travel, frontal_bulldozing, side_wall_bulldozing, slip_angle_side_face
 from .branching import Ops
 from .contact import Contact
 from .params import Soil, Wheel
@@ -79,19 +79,17 @@ def assemble(soil: Soil, wheel: Wheel, c: Contact, m: Moments, ops: Ops) -> dict
     """The wheel outputs (keys :data:`WHEEL_OUTPUTS`) from the contact and the stress moments."""
     r, b, R = wheel.radius, wheel.width, c.shear_radius
     lateral_sign = ops.sign(c.slip_angle, SLIP_ANGLE_WIDTH)
-    side_wall, frontal = m.side_wall, frontal_bulldozing(soil, wheel, c.sinkage)
+    frontal = frontal_bulldozing(soil, wheel, c.sinkage)
+    lateral = lateral_sign * m.side_wall
     if soil.sideways_contact:
-        # the wheel's travel has v cos(beta) into its front face and v sin(beta) into its side face:
-        # the frontal wedge is pushed in proportion to the first, and the whole submerged side face
-        # (also behind theta_2) meets fresh soil as the travel turns sideways (docs/wheel.md)
-        side_wall = slip_angle_side_face(soil, wheel, c)
-        frontal = frontal * ca.cos(c.slip_angle)
+        # the bulldozed soil resists the travel, not the heading (docs/wheel.md, "Sideways contact")
+        frontal, lateral = bulldozing_along_travel(frontal, slip_angle_side_face(soil, wheel, c), c.slip_angle, ops)
     return {
         "sinkage": c.sinkage,
         "entry_angle": c.theta_1,
         "exit_angle": c.theta_2,
         "Fx": b * (R * m.tau_x_cos - r * m.sigma_sin),
-        "Fy": R * b * m.tau_y + lateral_sign * side_wall,
+        "Fy": R * b * m.tau_y + lateral,
         "Fz": b * (r * m.sigma_cos + R * m.tau_x_sin),
         "torque": R * R * b * m.tau_x,
         "bulldozing": frontal,

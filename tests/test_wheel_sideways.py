@@ -7,10 +7,12 @@ import numpy as np
 import pytest
 
 from dynamics.branching import EXACT, Ops
-from dynamics.bulldozing import frontal_bulldozing, side_face_integral, side_wall_coefficients
+from dynamics.bulldozing import (bulldozing_along_travel, frontal_bulldozing, side_face_integral,
+                                 side_wall_coefficients)
 from dynamics.contact import contact, sinkage_exponent
 from dynamics.errors import ParameterError
 from dynamics.presets import SOILS, soil, wheel
+from dynamics.rover import force_along_travel, lateral_force
 from dynamics.wheel import MODELS, evaluate_wheel, wheel_function
 
 WHEEL = wheel("k10-testbed")
@@ -119,3 +121,23 @@ def test_closed_form_agrees_with_reference_on_the_testbed_wheel():
         for k in ("Fx", "Fy", "Fz"):
             err = np.abs(cf[k] - ref[k])
             assert np.all(err <= np.maximum(0.01 * np.abs(ref[k]), 0.1)), (soil_.name, k, err.max())
+
+
+@pytest.mark.parametrize("variant", ["exact", "smooth"])
+def test_bulldozing_resists_the_travel(variant):
+    """R_t = B cos(beta) + S |sin beta| against the travel: no component across the travel."""
+    ops = EXACT if variant == "exact" else Ops.smooth(1.0)
+    B, S = 2.0, 5.0
+    for deg in (-90, -60, -20, 0, 20, 45, 75, 90):
+        beta = np.radians(deg)
+        heading, axle = (float(v) for v in bulldozing_along_travel(B, S, beta, ops))
+        total = B * np.cos(beta) + S * abs(np.sin(beta))
+        tol = 1e-12 if variant == "exact" else (1e-3 if abs(deg) >= 20 else 1e-2) * S
+        assert np.hypot(heading, axle) == pytest.approx(total, abs=tol)
+        assert heading * np.sin(beta) - axle * np.cos(beta) == pytest.approx(0.0, abs=1e-12)  # along travel
+        assert heading >= 0 and axle * deg >= 0
+    # in the rover's frame the bulldozing is all in the force along travel, none across it
+    state = {"Fx": 0.0, "Fy": float(bulldozing_along_travel(B, S, 0.7, EXACT)[1]),
+             "bulldozing": float(bulldozing_along_travel(B, S, 0.7, EXACT)[0])}
+    assert float(lateral_force(state, 0.7)) == pytest.approx(0.0, abs=1e-12)
+    assert -float(force_along_travel(state, 0.7)) == pytest.approx(B * np.cos(0.7) + S * np.sin(0.7), rel=1e-12)
