@@ -35,8 +35,8 @@ from pydantic_core import PydanticCustomError
 from dynamics import presets
 from dynamics.branching import SHARPNESS_MAX, SHARPNESS_MIN
 from dynamics.errors import InputError, ParameterError
-from dynamics.params import DEG, MIN_SINKAGE, Rover, Soil, Wheel
-from dynamics.rover import WheelPosition
+from dynamics.params import DEG, MAX_LOAD, MIN_LOAD, MIN_SINKAGE, Rover, Soil, Wheel
+from dynamics.rover import WheelPosition, static_loads
 from dynamics.trench import DEFAULT_TRENCH_MODEL
 from planner import targets as tg
 from planner.problem import (INF, WHEEL_POSITIONS, Constraints, Interval, Problem,
@@ -259,7 +259,7 @@ class TrenchSpec(_Model):
     length: Length
     stations: _ranged_int(2, MAX_STATIONS) | None = None
     spacing: Positive | None = None
-    speed: _ranged(0.0, 10.0, lo_open=True, unit="m/s")
+    speed: _ranged(1e-6, 10.0, unit="m/s")  # a micrometre per second: slower overflows dt = dx / speed
     start: _ranged(-1e3, 1e3, unit="m") = 0.0
 
     @model_validator(mode="after")
@@ -468,12 +468,17 @@ class ConstraintsSpec(_Model):
         )
 
 
+#: Largest objective weight [-]: 1e6 solves like 1 on the test specs, 1e300 overflows IPOPT.
+MAX_WEIGHT = 1e6
+
+
 class ObjectiveSpec(_Model):
     """Objective weights: profile match [1/m^2], smoothness of the rates, energy [1/J]."""
 
-    profile: NonNegative = Weights.profile
-    smoothness: NonNegative = Weights.smoothness
-    energy: NonNegative = Weights.energy
+    # bounded: a weight of 1e300 overflows IPOPT's objective (Invalid_Number_Detected)
+    profile: _ranged(0.0, MAX_WEIGHT) = Weights.profile
+    smoothness: _ranged(0.0, MAX_WEIGHT) = Weights.smoothness
+    energy: _ranged(0.0, MAX_WEIGHT) = Weights.energy
 
     def build(self) -> Weights:
         return Weights(profile=self.profile, smoothness=self.smoothness, energy=self.energy)
@@ -506,7 +511,8 @@ class SolverSpec(_Model):
     max_iter: _ranged_int(1, 100000) = _SO.max_iter
     tol: _ranged(0.0, 1.0, lo_open=True, hi_open=True) = _SO.tol
     multistart: _ranged_int(1, 1000) = _SO.multistart
-    verify_tol: Positive = _SO.verify_tol
+    # bounded: 1e-300 fails on rounding (5e-15 N), 1e300 would pass anything
+    verify_tol: _ranged(1e-9, 0.1) = _SO.verify_tol
     print_level: _ranged_int(0, 12) = _SO.print_level
 
     def build(self) -> SolverOptions:
@@ -549,6 +555,7 @@ class Spec(_Model):
         except (_Missing, _BadPreset) as exc:
             raise SpecError(f"{self._source}: {exc}", exc.path) from None
         wheel = rover.wheel
+        self._check_loads(rover)
         if self.sinkage.mode == "fixed" and not self.sinkage.value < wheel.diameter:
             raise self._error("sinkage.value", self.sinkage.value,
                               f"allowed (0, {wheel.diameter:g}) m (below the wheel diameter)")
@@ -583,6 +590,15 @@ class Spec(_Model):
             description=(self.description or self._comment).strip(),
         )
 
+    def _check_loads(self, rover: Rover) -> None:
+        """The rover's static wheel loads lie in the wheel model's load range (named as rover.mass, not load)."""
+        loads = static_loads(rover).values()
+        lo, hi = min(loads), max(loads)
+        if lo < MIN_LOAD or hi > MAX_LOAD:
+            raise self._error("rover.mass", rover.mass, f"its wheel loads ({lo:.3g}-{hi:.3g} N at gravity "
+                                                        f"{rover.gravity:g} m/s^2) must lie in [{MIN_LOAD:g}, "
+                                                        f"{MAX_LOAD:g}] N, the wheel model's range")
+
     def _check_reachable(self, target: Target, wheel: Wheel) -> None:
         """A target deeper than any trench this wheel can dig here is an error naming the limit.
 
@@ -599,6 +615,10 @@ class Spec(_Model):
             limits.append((max_sinkage, "constraints.max_sinkage"))
         limit, why = min(limits, key=lambda lw: lw[0])
         deepest = target.depth
+        if not deepest > 0:  # e.g. center_y beyond the grid: nothing to dig, a "success" would be silent
+            raise SpecError(f"{self._source}: target: no point of it lies below the surface on the lateral grid "
+                            f"(y in [{min(target.y):.3g}, {max(target.y):.3g}] m): move it (center_y) or widen "
+                            f"target.grid.half_width", "target")
         if deepest > limit:
             field = self.target.depth_field()
             where = (f"target.{field} = {_show(getattr(self.target, field))}" if field != "points"

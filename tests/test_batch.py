@@ -156,7 +156,7 @@ def test_bad_spec_inside_a_batch_is_reported_and_the_rest_solve(tmp_path):
     assert set(by) == {"base", "broken", "range", "tiny-000", "tiny-001"}
     assert by["base"]["status"] == by["tiny-000"]["status"] == "success"
     assert by["range"]["status"] == by["broken"]["status"] == by["tiny-001"]["status"] == "error"
-    assert "trench.speed = 30: allowed (0, 10] m/s" in by["range"]["message"]
+    assert "trench.speed = 30: allowed [1e-06, 10] m/s" in by["range"]["message"]
     assert "invalid YAML" in by["broken"]["message"]
     assert "soil.friction_angle_deg = 95" in by["tiny-001"]["message"]
     assert all("\n" not in r["message"] for r in report.records)

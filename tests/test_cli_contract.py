@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 import warnings
 from pathlib import Path
 
@@ -264,3 +265,23 @@ def test_a_verified_schedule_that_misses_the_target_ends_target_not_reached(caps
     loose = load_spec_text(spec.read_text().replace("bottom_width: 0.02", f"bottom_width: 0.02, tolerance: "
                                                     f"{1.01 * max(errors)!r}"), "loose.yaml").to_problem()
     assert solve(loose).status == "success"
+
+
+@pytest.mark.parametrize("extra, message", [
+    ("objective: {profile: 1e300}", "objective.profile = 1e+300: allowed [0, 1e+06]"),
+    ("solver: {verify_tol: 1e300}", "solver.verify_tol = 1e+300: allowed [1e-09, 0.1]"),
+    ("solver: {verify_tol: 1e-300}", "solver.verify_tol = 1e-300: allowed [1e-09, 0.1]"),
+    ("rover: {preset: k10-mini, mass: 1e-9}", "rover.mass = 1e-09: its wheel loads"),
+    ("rover: {preset: k10-mini, gravity: 1e-12}", "rover.mass = 4.07747: its wheel loads"),
+])
+def test_numbers_that_broke_the_solve_are_spec_errors(extra, message):
+    """Found by hand after the property tests: IPOPT overflow, a tolerance that passes anything or
+    nothing, wheel loads below the model's range reported as `load`, a field the user never gave."""
+    with pytest.raises(SpecError, match=re.escape(message)):
+        base = TINY.replace("rover: k10-mini\n", "") if extra.startswith("rover") else TINY
+        load_spec_text(base + extra + "\n", "h.yaml").to_problem()
+
+
+def test_a_target_off_the_lateral_grid_is_refused_not_a_silent_success():
+    with pytest.raises(SpecError, match="no point of it lies below the surface on the lateral grid"):
+        load_spec_text(TINY.replace("bottom_width: 0.02}", "bottom_width: 0.02, center_y: 1}"), "c.yaml").to_problem()
