@@ -231,7 +231,7 @@ def solve_job(job: Job, plots: bool = False, warm_start: bool = False) -> dict:
     os.environ["OMP_NUM_THREADS"] = "1"  # for libraries loaded from here on (spawned workers inherit it)
     from planner.output import solve_spec_file
 
-    t0, started = time.perf_counter(), time.time()
+    t0, started, cpu0 = time.perf_counter(), time.time(), time.process_time()
     _local.built = False
     remove_file(Path(job.out) / RECORD)  # an old record must not vouch for files about to be replaced
     if job.error:
@@ -245,6 +245,7 @@ def solve_job(job: Job, plots: bool = False, warm_start: bool = False) -> dict:
         except Exception as exc:  # noqa: BLE001 - one problem's failure must not stop the batch
             rec = failure_record(job, "error", _one_line(exc))
     rec["wall_time_s"] = time.perf_counter() - t0
+    rec["cpu_time_s"] = time.process_time() - cpu0  # this worker process's CPU time: wall minus waiting for a core
     rec["started_at"], rec["finished_at"] = started, time.time()  # unix time [s], for the benchmark's gaps
     rec["solver_built"] = bool(getattr(_local, "built", False))
     rec["worker"] = f"{os.uname().nodename}:{os.getpid()}"

@@ -149,6 +149,16 @@ def main() -> int:
     print(f"local pool, 1 worker : {t1:7.2f} s   ({load()})")
     t2, r2 = batch(sweep, tmp / "w2", workers=2)
     print(f"local pool, 2 workers: {t2:7.2f} s   speed-up {t1 / t2:.2f}x   ({load()})")
+    cpu1, cpu2 = sum(r["cpu_time_s"] for r in r1), sum(r["cpu_time_s"] for r in r2)
+    lanes2 = {}
+    for r in r2:
+        lanes2[r["worker"]] = lanes2.get(r["worker"], 0.0) + r["cpu_time_s"]
+    su1, su2 = STARTUP[str(tmp / "w1")], STARTUP[str(tmp / "w2")]
+    print(f"  CPU time of the problems: {cpu1:.1f} s (1 worker), {cpu2:.1f} s (2 workers; busiest worker "
+          f"{max(lanes2.values()):.1f} s); wall time in the workers {sum(r['wall_time_s'] for r in r1):.1f} s, "
+          f"{sum(r['wall_time_s'] for r in r2):.1f} s")
+    print(f"  projection for 2 idle cores (start-up + CPU time of the busiest worker): "
+          f"{(su1 + cpu1) / (su2 + max(lanes2.values())):.2f}x")
     built1, built2 = sum(r["solver_built"] for r in r1), sum(r["solver_built"] for r in r2)
     print(f"  solvers built: {built1} (1 worker), {built2} (2 workers) for {len(phi)} structures")
 
