@@ -97,8 +97,8 @@ def native_call() -> Iterator[None]:
     on ``sys.stderr``: under :func:`handle_interrupts` that line is dropped and
     :class:`Interrupted` raised again when the call returns.
     """
-    if not _installed:
-        yield
+    if not _installed or threading.current_thread() is not threading.main_thread():
+        yield  # the handlers run in the main thread only; other threads leave sys.stderr alone
         return
     real = sys.stderr
     sys.stderr = _QuietAfterInterrupt(real)
@@ -123,6 +123,9 @@ def deferred() -> Iterator[None]:
     never leave one behind unrecorded.
     """
     global _depth, _held
+    if threading.current_thread() is not threading.main_thread():
+        yield  # the handler runs in the main thread: only its sections need holding back
+        return
     _depth += 1
     try:
         yield

@@ -26,3 +26,22 @@ def test_failure_keeps_old_file_and_leaves_no_temp(tmp_path):
         atomic_write(p, boom)
     assert p.read_text() == "old"
     assert [f.name for f in tmp_path.iterdir()] == ["r.json"]
+
+
+def test_interrupt_inside_a_deferred_section_is_raised_when_it_ends(tmp_path):
+    """The handler holds the signal back while a temporary file is created or removed, then raises."""
+    import os
+    import signal
+
+    from planner.interrupts import Interrupted, deferred, handle_interrupts
+
+    reached = []
+    with handle_interrupts():
+        with pytest.raises(Interrupted) as exc:
+            with deferred():
+                os.kill(os.getpid(), signal.SIGTERM)
+                for _ in range(1000):  # the Python-level handler runs between bytecodes
+                    pass
+                reached.append("end of the section")
+        assert exc.value.exit_status == 143
+    assert reached == ["end of the section"]
