@@ -8,11 +8,11 @@ row, written last: it marks the problem done. A sweep point's expanded spec is
 kept as ``DIR/<name>/spec.yaml``. At the end: ``DIR/summary.csv`` and the summary
 PNGs (:mod:`planner.batch_plots`).
 
-Each problem is one call of :func:`solve_job` in a worker. It is a thin layer
-over :func:`planner.output.solve_spec_file` (the same call as ``trenchplan solve``,
-so every kind of spec that command takes is dispatched there, in one place)
-with a ``solve`` that keeps one built :class:`planner.schedule.ScheduleSolver`
-per structure key in the worker process (:func:`cached_solve`). Only plain
+Each problem is one call of :func:`solve_job` in a worker, which hands the spec
+to one function (:func:`solve_spec`): :func:`planner.output.solve_spec_file`,
+the call ``trenchplan solve`` makes, with a ``solve`` that keeps one built
+:class:`planner.schedule.ScheduleSolver` per structure key in the worker
+process (:func:`cached_solve`). Only plain
 strings cross the process boundary (the spec's path and the output folder), so
 the pool is safe under ``spawn``: every worker builds its own CasADi objects.
 The problems are dealt to one lane per worker by structure (:class:`Lanes`), so
@@ -36,7 +36,7 @@ Backends
 Failures: a spec that does not validate, a solver exception, a dead worker or a
 timeout is recorded (status ``error`` / ``timeout`` with the one-line reason)
 and the others go on. A rerun skips problems whose ``batch.json`` says they
-finished (any solver status) for the same spec text; ``force`` redoes them;
+finished (any status but ``error`` / ``timeout``) for the same spec text; ``force`` redoes them;
 ``error`` and ``timeout`` problems are always tried again.
 """
 
@@ -62,7 +62,6 @@ from typing import Callable, Iterable
 from dynamics.errors import InputError
 from planner.interrupts import Interrupted
 from planner.io import atomic_write_json, atomic_write_text, check_output_dir, remove_file
-from planner.result import STATUSES
 from planner.spec import SpecError
 
 #: Per-problem record written last into DIR/<name>/ (the "done" marker).
@@ -70,8 +69,9 @@ RECORD = "batch.json"
 SUMMARY_CSV = "summary.csv"
 #: Built solvers kept per worker thread (least recently used dropped first).
 MAX_CACHED_SOLVERS = 32
-#: Statuses of a problem that ran to an answer (a rerun skips them).
-FINISHED = STATUSES  # every status a solve ends with (target-not-reached included)
+#: Statuses of a problem that gave no answer (a rerun tries it again); every other status (a solve's
+#: planner.result.STATUSES) is an answer, and a rerun skips it.
+UNFINISHED = ("error", "timeout")
 #: Summary columns before the sweep's grid values (units in the names).
 COLUMNS = ("name", "status", "objective", "depth_error_mm", "min_traction_margin_N", "iterations",
            "wall_time_s", "solve_time_s", "target_depth_mm", "achieved_depth_mm", "solver_built", "message")
@@ -229,8 +229,6 @@ def solve_job(job: Job, plots: bool = False, warm_start: bool = False) -> dict:
     Never raises for a problem's own failure: it is recorded as ``error`` with one line.
     """
     os.environ["OMP_NUM_THREADS"] = "1"  # for libraries loaded from here on (spawned workers inherit it)
-    from planner.output import solve_spec_file
-
     t0, started, cpu0 = time.perf_counter(), time.time(), time.process_time()
     _local.built = False
     remove_file(Path(job.out) / RECORD)  # an old record must not vouch for files about to be replaced
@@ -238,10 +236,7 @@ def solve_job(job: Job, plots: bool = False, warm_start: bool = False) -> dict:
         rec = failure_record(job, "error", job.error)
     else:
         try:
-            result, _paths = solve_spec_file(
-                job.spec, job.out, plots=plots,
-                solve=lambda problem, progress=False: cached_solve(problem, progress, warm_start=warm_start))
-            rec = result_record(job, result)
+            rec = solve_spec(job, plots=plots, warm_start=warm_start)
         except Exception as exc:  # noqa: BLE001 - one problem's failure must not stop the batch
             rec = failure_record(job, "error", _one_line(exc))
     rec["wall_time_s"] = time.perf_counter() - t0
@@ -250,6 +245,20 @@ def solve_job(job: Job, plots: bool = False, warm_start: bool = False) -> dict:
     rec["solver_built"] = bool(getattr(_local, "built", False))
     rec["worker"] = f"{os.uname().nodename}:{os.getpid()}"
     return _write(rec, job)
+
+
+def solve_spec(job: Job, *, plots: bool = False, warm_start: bool = False) -> dict:
+    """The worker's one entry for a spec; returns the problem's record.
+
+    A spec goes to :func:`planner.output.solve_spec_file` with :func:`cached_solve`,
+    the call ``trenchplan solve`` makes for it.
+    """
+    from planner.output import solve_spec_file
+
+    result, _paths = solve_spec_file(
+        job.spec, job.out, plots=plots,
+        solve=lambda problem, progress=False: cached_solve(problem, progress, warm_start=warm_start))
+    return result_record(job, result)
 
 
 def _one_line(exc: BaseException) -> str:
@@ -266,7 +275,7 @@ def _base_record(job: Job) -> dict:
 
 
 def failure_record(job: Job, status: str, message: str) -> dict:
-    """The record of a problem that gave no answer (``error`` or ``timeout``)."""
+    """A record with ``status`` and ``message`` and empty numbers (an ``error`` or a ``timeout``)."""
     nan = math.nan
     return {**_base_record(job), "status": status, "message": message, "objective": nan, "depth_error_mm": nan,
             "min_traction_margin_N": nan, "iterations": None, "wall_time_s": nan, "solve_time_s": nan,
@@ -577,7 +586,7 @@ def read_record(job: Job) -> dict | None:
         rec = json.loads(p.read_text())
     except (OSError, ValueError):
         return None
-    if rec.get("status") not in FINISHED or rec.get("sha") != job.sha or not (Path(job.out) / "result.json").is_file():
+    if rec.get("status") in UNFINISHED or rec.get("sha") != job.sha or not (Path(job.out) / "result.json").is_file():
         return None
     return rec
 
@@ -683,4 +692,5 @@ def write_summary(records: list[dict], out_dir: str | Path, *, plots: bool = Tru
 
 __all__ = ["Job", "BatchError", "BatchReport", "collect", "cached_solve", "solve_job", "run_local", "run_dask", "Lanes",
            "dask_client", "dask_available", "run_batch", "read_record", "result_record", "failure_record",
-           "summary_csv", "write_summary", "RECORD", "SUMMARY_CSV", "COLUMNS", "FINISHED"]
+           "summary_csv", "write_summary", "solve_spec", "RECORD", "SUMMARY_CSV", "COLUMNS",
+           "UNFINISHED"]
