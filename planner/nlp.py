@@ -162,7 +162,7 @@ class NLP:
         # per-station objective coefficients: profile mean over stations, energy dx / v
         coef = ca.vertcat(ca.repmat(weights[0] / n, 1, n), weights[2] * P["dxw"].T / speed)
         d = _stage_derivatives(key.stage, lay.rows)
-        smooth = _smoothness(X, P["dt"], n) * weights[1]
+        smooth = smoothness(X, P["dt"], n) * weights[1]
         fk, g_st = d["value"].map(n)(X, target, wq, speed, coef, k)
         f = ca.sum2(fk) + smooth
         rate = ca.vec(X[:3, 1:] - X[:3, :-1]) if n > 1 else ca.MX(0, 1)
@@ -185,12 +185,7 @@ class NLP:
                                     ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"]),
         }
         nlp = {"x": x, "p": p, "f": f, "g": g}
-        opts = dict(options)
-        base = {"expand": False, "print_time": False, "record_time": True,
-                "ipopt.print_level": opts.pop("print_level", 0), "ipopt.sb": "yes",
-                "ipopt.linear_solver": "mumps", "ipopt.max_iter": opts.pop("max_iter", 500),
-                "ipopt.tol": opts.pop("tol", 1e-6), "ipopt.acceptable_tol": 1e-4,
-                "ipopt.acceptable_iter": 10, "ipopt.mu_strategy": "adaptive"}
+        base = {"expand": False, "print_time": False, "record_time": True, **ipopt_options(options)}
         base.update(fns)
         self.cold = ca.nlpsol("schedule", "ipopt", nlp, base)
         warm = dict(base)
@@ -271,12 +266,26 @@ def build_nlp(key: StructureKey, options: tuple) -> NLP:
     return NLP(key, options)
 
 
+def ipopt_options(options: tuple) -> dict:
+    """The nlpsol options of IPOPT for the cold runs (from :func:`nlp_options`), without the derivative Functions."""
+    opts = dict(options)
+    return {"ipopt.print_level": opts.pop("print_level", 0), "ipopt.sb": "yes",
+            "ipopt.linear_solver": "mumps", "ipopt.max_iter": opts.pop("max_iter", 500),
+            "ipopt.tol": opts.pop("tol", 1e-6), "ipopt.acceptable_tol": 1e-4,
+            "ipopt.acceptable_iter": 10, "ipopt.mu_strategy": "adaptive"}
+
+
+def station_function(key: StructureKey) -> ca.Function:
+    """(x scaled, target, w, speed, coef, sharpness) -> (f_k, g_k): one station's objective share and rows (SX)."""
+    return _stage_derivatives(key.stage, key.layout.rows)["value"]
+
+
 def nlp_options(problem: Problem) -> tuple:
     s = problem.solver
     return (("max_iter", s.max_iter), ("tol", s.tol), ("print_level", s.print_level))
 
 
-def _smoothness(X, dt, n: int):
+def smoothness(X, dt, n: int):
     """Time-mean squared rate of (s_t, beta_t, s_d) [1/s^2] (X rows 0-2 are unscaled)."""
     if n == 1:
         return ca.MX(0)
@@ -331,7 +340,7 @@ def _terms(o: dict, V, dt, dxw, speed, n: int):
     """Objective terms (profile [mm^2], smoothness [1/s^2], energy [J]) of mapped stage outputs ``o``."""
     profile = ca.sum2(o["profile_cost"]) / n
     energy = ca.dot(dxw, o["power"].T) / speed
-    return profile, _smoothness(V, dt, n) if n > 1 else 0, energy
+    return profile, smoothness(V, dt, n) if n > 1 else 0, energy
 
 
 @functools.lru_cache(maxsize=16)
@@ -370,4 +379,5 @@ def schedule_objective(problem: Problem, s_t, beta_t, s_d, *, exact: bool = Fals
 
 
 __all__ = ["Z_SCALE", "MIN_SINKAGE", "VARIABLES", "Layout", "StructureKey", "structure_key", "NLP", "build_nlp",
-           "nlp_options", "objective_terms_function", "schedule_objective"]
+           "nlp_options", "ipopt_options", "station_function", "smoothness", "objective_terms_function",
+           "schedule_objective"]

@@ -1,4 +1,4 @@
-"""Benchmark: the schedule NLP against a brute-force grid search, plus a 100-station solve.
+"""Benchmark: the schedule NLP against a brute-force grid search and a plain Opti build; cost growth.
 
 Brute force (the baseline): every station picks (s_t, beta_t, s_d) from a
 regular grid inside the bounds; a dynamic programme over the stations finds
@@ -16,23 +16,38 @@ reported separately. The NLP is then timed on a cold solve (multi-start, no
 warm start) including the exact verification; the ratio brute / NLP is the
 figure of merit.
 
-Usage: python scripts/bench_solve.py [--stations 10] [--grid 21 19 7] [--out docs/solver.md]
+Second anchor: the same NLP written the plain way (:func:`opti_solve`: casadi.Opti,
+one station call per station, Opti's own derivatives) solved from the same
+start with the same IPOPT options, against the library's build with mapped
+per-station derivatives. Ramp: problems/depth-ramp.yaml at ``--long``
+stations against the same spec with a constant target. Growth: build, cold
+and warm solve times at ``--growth`` stations with the fitted exponent k of
+time ~ n^k. The machine is shared: compare ratios measured in the same run,
+and iteration counts (deterministic).
+
+Usage: python scripts/bench_solve.py [--stations 10] [--grid 21 19 7] [--growth 10 30 100 300 1000]
+       [--out docs/solver.md]
 """
 
 from __future__ import annotations
 
 import argparse
 import dataclasses
+import math
 import sys
 import time
 
+import casadi as ca
 import numpy as np
 
 from dynamics import presets
 from dynamics.params import DEG
 from planner import targets
 from planner.problem import Constraints, Interval, Problem, SolverOptions, Weights
-from planner.schedule import ScheduleSolver, grid_evaluation, schedule_objective, station_objective, station_penalty
+from planner.grid_search import grid_search
+from planner.nlp import NLP, ipopt_options, nlp_options, smoothness, station_function, structure_key
+from planner.schedule import ScheduleSolver, schedule_objective
+from planner.starts import initial_x
 from planner.verify import verify
 
 
@@ -59,41 +74,151 @@ def bench_problems(n: int) -> list[Problem]:
 
 
 def brute_force(problem: Problem, n_s: int, n_beta: int, n_d: int) -> tuple[np.ndarray, float]:
-    """Grid dynamic programme; returns (3 x n schedule, DP objective)."""
-    c = problem.constraints
-    s = np.linspace(max(c.slip_ratio_t.lo, -1.0), min(c.slip_ratio_t.hi, 0.95), n_s)
-    b = np.linspace(c.slip_angle_t.lo, c.slip_angle_t.hi, n_beta)
-    d = np.linspace(c.slip_ratio_d.lo, min(c.slip_ratio_d.hi, 0.95), n_d)
-    S, B, D = np.meshgrid(s, b, d, indexing="ij")
-    grid = np.vstack([S.ravel(), B.ravel(), D.ravel()])
-    ev = grid_evaluation(problem, grid, exact=False)
-    local = station_objective(problem, ev)                              # n x G
-    feasible = station_penalty(problem, ev) <= 0
-    local = np.where(feasible[None, :], local, np.inf)
-    n = problem.n_stations
-    if n == 1:
-        j = int(np.argmin(local[0]))
-        return grid[:, [j]], float(local[0, j])
-    dt = np.diff(problem.t)
-    T = dt.sum()
-    limits = np.array([c.rate_slip_ratio_t, c.rate_slip_angle_t, c.rate_slip_ratio_d])
-    ws = problem.weights.smoothness
-    cost = local[0].copy()
-    back = np.zeros((n, grid.shape[1]), dtype=np.int32)
-    for k in range(1, n):
-        delta = grid[:, None, :] - grid[:, :, None]                     # 3 x G(prev) x G(next)
-        trans = ws * np.sum(delta**2, axis=0) / dt[k - 1] / T
-        ok = np.all(np.abs(delta) <= (limits * dt[k - 1])[:, None, None] + 1e-12, axis=0)
-        total = np.where(ok, cost[:, None] + trans, np.inf)             # prev x next
-        back[k] = np.argmin(total, axis=0)
-        cost = total[back[k], np.arange(grid.shape[1])] + local[k]
-    j = int(np.argmin(cost))
-    best = float(cost[j])
-    path = [j]
-    for k in range(n - 1, 0, -1):
-        j = int(back[k, j])
-        path.append(j)
-    return grid[:, path[::-1]], best
+    """Grid dynamic programme on the smooth models (planner.grid_search); returns (3 x n schedule, DP objective)."""
+    g = grid_search(problem, (n_s, n_beta, n_d), exact=False)
+    return g.u, g.objective
+
+
+def opti_solve(problem: Problem, x0: np.ndarray) -> dict:
+    """The same NLP written the plain way: casadi.Opti, one symbolic stage call per station.
+
+    Same variables (scaled sinkages), objective, rows, bounds and IPOPT options
+    (cold runs) as :class:`planner.nlp.NLP`, but no mapped derivative
+    Functions: Opti differentiates the n station calls itself (MX, expanded
+    by nothing). Returns build and solve times [s], iterations and the objective.
+    """
+    solver = ScheduleSolver(problem)
+    nlp, key = solver.nlp, solver.key
+    lay = nlp.layout
+    t0 = time.perf_counter()
+    n, nv = lay.n, lay.nv
+    P = lay.split(ca.DM(nlp.params(problem)))
+    lbx, ubx, lbg, ubg = nlp.bounds(problem, {})
+    w = problem.weights
+    opti = ca.Opti()
+    X = opti.variable(nv, n)
+    stage = station_function(key)
+    f = w.smoothness * smoothness(X, P["dt"], n)
+    rows = []
+    for k in range(n):
+        coef = ca.vertcat(w.profile / n, w.energy * P["dxw"][k] / problem.speed)
+        fk, gk = stage(X[:, k], P["target"][:, k], P["w"], P["speed"], coef, P["sharpness"])
+        f = f + fk
+        rows.append(gk)
+    g = ca.vertcat(*rows, ca.vec(X[:3, 1:] - X[:3, :-1])) if n > 1 else ca.vertcat(*rows)
+    opti.minimize(f)
+    x = ca.vec(X)
+    opti.subject_to(opti.bounded(lbx, x, ubx))
+    opti.subject_to(opti.bounded(lbg, g, ubg))
+    opti.set_initial(x, np.clip(x0, lbx, ubx))
+    opti.solver("ipopt", {"print_time": False, "record_time": True, "detect_simple_bounds": True},
+                {k.split(".", 1)[1]: v for k, v in ipopt_options(nlp_options(problem)).items()})
+    sol = opti.solve_limited()
+    build_solve = time.perf_counter() - t0
+    st = opti.stats()
+    t_solve = st.get("t_wall_total", math.nan)
+    return {"build": build_solve - t_solve, "solve": t_solve, "iters": int(st["iter_count"]),
+            "status": st["return_status"], "f": float(sol.value(f))}
+
+
+def structured_solve(problem: Problem, x0: np.ndarray) -> dict:
+    """The library's NLP (mapped per-station derivatives) from x0 with the same cold IPOPT options."""
+    t0 = time.perf_counter()
+    nlp = NLP(structure_key(problem), nlp_options(problem))        # a fresh build (the stage Functions are shared)
+    build = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    r = nlp.run(x0, nlp.params(problem), nlp.bounds(problem, {}))
+    return {"build": build, "solve": time.perf_counter() - t0, "iters": r["iter"], "status": r["status"], "f": r["f"]}
+
+
+def anchor_x0(problem: Problem) -> np.ndarray:
+    """The full NLP's start the solver would use (the anchor multi-start's schedule)."""
+    solver = ScheduleSolver(problem)
+    starts, _anchored, _runs, _cert = solver._starts(problem, False)
+    return initial_x(problem, solver.nlp.layout, starts[0])
+
+
+def run_opti(ns=(10, 30, 100), which: int = 2) -> list[dict]:
+    """Structured NLP against the plain Opti build, same start and options; times measured back to back."""
+    out = []
+    for n in ns:
+        pr = bench_problems(n)[which]
+        x0 = anchor_x0(pr)
+        a = structured_solve(pr, x0)
+        b = opti_solve(pr, x0)
+        out.append({"name": pr.name, "n": n, "nlp": a, "opti": b})
+        print(f"{pr.name} x {n}: structured build {a['build']:.2f} s, solve {a['solve']:.3f} s ({a['iters']} it, "
+              f"f {a['f']:.6g}) | Opti build {b['build']:.2f} s, solve {b['solve']:.3f} s ({b['iters']} it, "
+              f"f {b['f']:.6g}) | solve ratio {b['solve'] / a['solve']:.1f}x", flush=True)
+    return out
+
+
+def ramp_problems(n: int) -> list[Problem]:
+    """problems/depth-ramp.yaml at n stations, and the same spec with a constant 12 mm target (issue 12)."""
+    from pathlib import Path
+
+    from planner.spec import load_problem
+
+    pr = load_problem(Path(__file__).resolve().parents[1] / "problems" / "depth-ramp.yaml")
+    x = tuple(np.linspace(pr.stations[0], pr.stations[-1], n))
+    y = np.asarray(pr.target.y)
+    ramp = targets.ramp_target(y, x, depth_start=0.006, depth_end=0.012, width=0.05, bottom_width=0.02,
+                               x_start=0.2, x_end=0.8)
+    const = targets.depth_width_target(y, x, depth=0.012, width=0.05, bottom_width=0.02)
+    return [dataclasses.replace(pr, name="depth-ramp", stations=x, target=ramp),
+            dataclasses.replace(pr, name="depth-ramp, constant 12 mm", stations=x, target=const)]
+
+
+def run_ramp(n: int = 100) -> list[dict]:
+    """Ramp against constant target, same spec otherwise: cold solves of a built structure, back to back."""
+    out = []
+    for pr in ramp_problems(n):
+        solver = ScheduleSolver(pr)
+        solver.solve(pr)                        # warm-up
+        t0 = time.perf_counter()
+        res = solver.solve(pr)
+        t = time.perf_counter() - t0
+        out.append({"name": pr.name, "n": n, "t": t, "iters": res.solver.iterations, "status": res.status,
+                    "exact": res.solver.exact_objective, "sharpness": res.solver.sharpness})
+        print(f"{pr.name} x {n}: {t:.3f} s, {res.solver.iterations} iterations, exact objective "
+              f"{res.solver.exact_objective:.6g} ({res.status})", flush=True)
+    return out
+
+
+def markdown_ramp(rows: list[dict]) -> str:
+    lines = ["### Ramp against constant target (problems/depth-ramp.yaml at "
+             f"{rows[0]['n']} stations; cold solves back to back)", "",
+             "| target | status | time [s] | IPOPT iterations (all runs) | exact objective | sharpness returned |",
+             "|---|---|---|---|---|---|"]
+    for r in rows:
+        lines.append(f"| {r['name']} | {r['status']} | {r['t']:.3f} | {r['iters']} | {r['exact']:.6g} | "
+                     f"{r['sharpness']:g} |")
+    lines += ["", f"Ramp / constant time: {rows[0]['t'] / rows[1]['t']:.1f}x.", ""]
+    return "\n".join(lines)
+
+
+def run_growth(ns=(10, 30, 100, 300, 1000), which: int = 0) -> dict:
+    """Cold and warm solve time against the number of stations, and the fitted growth exponents."""
+    rows = []
+    for n in ns:
+        pr = bench_problems(n)[which]
+        t0 = time.perf_counter()
+        solver = ScheduleSolver(pr)
+        build = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        res = solver.solve(pr)
+        cold = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        res2 = solver.solve(pr, warm_start=res.warm_start)
+        warm = time.perf_counter() - t0
+        rows.append({"n": n, "build": build, "cold": cold, "warm": warm, "status": res.status,
+                     "iters": res.solver.iterations, "iters_warm": res2.solver.iterations})
+        print(f"{pr.name} x {n}: build {build:.2f} s, cold {cold:.3f} s ({res.solver.iterations} it, {res.status}), "
+              f"warm {warm:.3f} s ({res2.solver.iterations} it)", flush=True)
+    fit = {k: float(np.polyfit(np.log([r["n"] for r in rows]), np.log([r[k] for r in rows]), 1)[0])
+           for k in ("build", "cold", "warm")}
+    print("growth exponents (time ~ n^k): " + ", ".join(f"{k} {v:.2f}" for k, v in fit.items()), flush=True)
+    return {"name": bench_problems(10)[which].name, "rows": rows, "exponent": fit}
 
 
 def run(n: int, grid: tuple[int, int, int]) -> list[dict]:
@@ -184,16 +309,52 @@ def markdown(rows: list[dict], long: dict, n: int, grid) -> str:
     return "\n".join(lines)
 
 
+def markdown_opti(rows: list[dict]) -> str:
+    lines = ["### Structure-exploiting NLP against the plain Opti build (same NLP, start, IPOPT options; "
+             "cold runs back to back)", "",
+             "| problem | stations | iterations (both) | objective (both) | build [s] NLP / Opti | solve [s] NLP / Opti "
+             "| per iteration [ms] NLP / Opti | Opti / NLP solve |", "|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        a, b = r["nlp"], r["opti"]
+        same = "" if a["iters"] == b["iters"] else f" / {b['iters']}"
+        lines.append(f"| {r['name']} | {r['n']} | {a['iters']}{same} | {a['f']:.6g} | {a['build']:.2f} / {b['build']:.2f} "
+                     f"| {a['solve']:.3f} / {b['solve']:.3f} | {1e3 * a['solve'] / max(a['iters'], 1):.1f} / "
+                     f"{1e3 * b['solve'] / max(b['iters'], 1):.1f} | {b['solve'] / a['solve']:.1f}x |")
+    lines += ["", "Opti: `casadi.Opti`, one call of the station's SX Function (objective share and rows) per "
+              "station, simple bounds detected, derivatives by Opti's own AD; the NLP: the same station "
+              "Function's value, gradient, Jacobian and Hessian mapped over the stations (`planner.nlp`). "
+              "Both reuse the station Functions already built (build = the NLP around them).", ""]
+    return "\n".join(lines)
+
+
+def markdown_growth(g: dict) -> str:
+    lines = [f"### Cost growth ({g['name']}, cold solve = multi-start, NLP, continuation, grid search, "
+             "verification; warm = re-solve from the result's warm start)", "",
+             "| stations | build [s] | cold [s] (iterations) | warm [s] (iterations) |", "|---|---|---|---|"]
+    for r in g["rows"]:
+        lines.append(f"| {r['n']} | {r['build']:.2f} | {r['cold']:.3f} ({r['iters']}) | {r['warm']:.3f} "
+                     f"({r['iters_warm']}) |")
+    e = g["exponent"]
+    lines += ["", f"Growth exponent k of time ~ n^k (least squares on log-log): build {e['build']:.2f}, "
+              f"cold {e['cold']:.2f}, warm {e['warm']:.2f}.", ""]
+    return "\n".join(lines)
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--stations", type=int, default=10)
     ap.add_argument("--grid", type=int, nargs=3, default=(21, 19, 7), metavar=("S", "BETA", "SD"))
     ap.add_argument("--long", type=int, default=100, help="stations of the long solve")
+    ap.add_argument("--growth", type=int, nargs="+", default=(10, 30, 100, 300, 1000), help="stations of the growth runs")
     ap.add_argument("--out", default=None, help="put the markdown table into this file (between markers)")
     a = ap.parse_args(argv)
     rows = run(a.stations, tuple(a.grid))
     long = [run_long(a.long, 0), run_long(a.long, 2)]
-    md = markdown(rows, long, a.stations, tuple(a.grid))
+    ramp = run_ramp(a.long)
+    opti = run_opti((a.stations, 30, a.long))
+    growth = run_growth(tuple(a.growth))
+    md = "\n".join([markdown(rows, long, a.stations, tuple(a.grid)), markdown_ramp(ramp), markdown_opti(opti),
+                    markdown_growth(growth)])
     print(md)
     if a.out:
         write_section(a.out, md)
