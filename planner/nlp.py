@@ -34,6 +34,10 @@ from planner.stage import PARAMETRIC, STAGE_OUTPUTS, StageKey, n_variables, nlp_
 Z_SCALE = 0.01
 #: Smallest sinkage a variable may take [m].
 MIN_SINKAGE = 1e-4
+#: Iteration limit of a warm run at a level of the sharpness continuation (planner.schedule): a level
+#: that has not converged by then is not worth its cost (100-station lunar ramp: 300 iterations at
+#: sharpness 64 for 0.06 % of objective).
+LEVEL_MAX_ITER = 50
 
 #: Per-station variables, in the order of a station's column of X (the first n_variables of them):
 #: the schedule u = (s_t, beta_t [rad], s_d), unscaled, then the sinkages [m] / Z_SCALE.
@@ -192,6 +196,8 @@ class NLP:
         warm.update({"ipopt.warm_start_init_point": "yes", "ipopt.warm_start_bound_push": 1e-6,
                      "ipopt.warm_start_mult_bound_push": 1e-6, "ipopt.mu_init": 1e-4})
         self.warm = ca.nlpsol("schedule_warm", "ipopt", nlp, warm)
+        level = dict(warm, **{"ipopt.max_iter": min(warm["ipopt.max_iter"], LEVEL_MAX_ITER)})
+        self.level = ca.nlpsol("schedule_level", "ipopt", nlp, level)
 
     # -- numbers of one problem ---------------------------------------------
     def params(self, problem: Problem, sharpness: float | None = None) -> np.ndarray:
@@ -238,15 +244,19 @@ class NLP:
             ubg = np.concatenate([ubg, rate.ravel(order="F")])
         return lbx, ubx, lbg, ubg
 
-    def run(self, x0, p, bnds, warm: WarmStart | None = None) -> dict:
-        """One IPOPT run from x0 (clipped into the bounds); warm-start mode when ``warm`` has multipliers."""
+    def run(self, x0, p, bnds, warm: WarmStart | None = None, level: bool = False) -> dict:
+        """One IPOPT run from x0 (clipped into the bounds); warm-start mode when ``warm`` has multipliers.
+
+        ``level``: a continuation level's warm run, at most LEVEL_MAX_ITER iterations.
+        """
         lbx, ubx, lbg, ubg = bnds
         x0 = np.clip(x0, lbx, ubx)
         with interrupts.native_call():  # SIGINT inside IPOPT stops the program, not just this run
             if warm is not None and warm.lam_x is not None:
-                sol = self.warm(x0=x0, p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg,
-                                lam_x0=np.asarray(warm.lam_x), lam_g0=np.asarray(warm.lam_g))
-                st = self.warm.stats()
+                solver = self.level if level else self.warm
+                sol = solver(x0=x0, p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg,
+                             lam_x0=np.asarray(warm.lam_x), lam_g0=np.asarray(warm.lam_g))
+                st = solver.stats()
             else:
                 sol = self.cold(x0=x0, p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
                 st = self.cold.stats()

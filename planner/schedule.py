@@ -119,9 +119,10 @@ class ScheduleSolver:
         from the previous level's primal-dual point, so it moves the schedule
         only as far as the sharper blend asks. Every level is verified on the
         exact models; the schedule of least exact objective among the verified
-        ones is returned. Stops at MAX_SHARPNESS, at a failed IPOPT run, or at
-        the first level that does not improve the best verified exact
-        objective by CONTINUATION_RTOL (relative).
+        ones is returned. Stops at MAX_SHARPNESS, at a failed IPOPT run (a
+        level gets at most planner.nlp.LEVEL_MAX_ITER iterations), or at the
+        first level that does not improve the best verified exact objective by
+        CONTINUATION_RTOL (relative).
 
         Returns (best run, its verification, the continuation's runs).
         """
@@ -133,8 +134,8 @@ class ScheduleSolver:
         bnds = self.nlp.bounds(problem, {})
         while level < MAX_SHARPNESS:
             level = min(2 * level, MAX_SHARPNESS)
-            r = _at(self.nlp.run(current["x"], self.nlp.params(problem, level), bnds, self.nlp.warm_start(current)),
-                    level)
+            r = _at(self.nlp.run(current["x"], self.nlp.params(problem, level), bnds, self.nlp.warm_start(current),
+                                 level=True), level)
             runs.append(r)
             if not r["ok"]:
                 break
