@@ -197,20 +197,21 @@ def markdown_ramp(rows: list[dict]) -> str:
     return "\n".join(lines)
 
 
+def _timed(f, *args, **kw):
+    """(f(*args, **kw), its wall-clock time [s])."""
+    t0 = time.perf_counter()
+    out = f(*args, **kw)
+    return out, time.perf_counter() - t0
+
+
 def run_growth(ns=(10, 30, 100, 300, 1000), which: int = 0) -> dict:
     """Cold and warm solve time against the number of stations, and the fitted growth exponents."""
     rows = []
     for n in ns:
         pr = bench_problems(n)[which]
-        t0 = time.perf_counter()
-        solver = ScheduleSolver(pr)
-        build = time.perf_counter() - t0
-        t0 = time.perf_counter()
-        res = solver.solve(pr)
-        cold = time.perf_counter() - t0
-        t0 = time.perf_counter()
-        res2 = solver.solve(pr, warm_start=res.warm_start)
-        warm = time.perf_counter() - t0
+        solver, build = _timed(ScheduleSolver, pr)
+        res, cold = _timed(solver.solve, pr)
+        res2, warm = _timed(solver.solve, pr, warm_start=res.warm_start)
         rows.append({"n": n, "build": build, "cold": cold, "warm": warm, "status": res.status,
                      "iters": res.solver.iterations, "iters_warm": res2.solver.iterations})
         print(f"{pr.name} x {n}: build {build:.2f} s, cold {cold:.3f} s ({res.solver.iterations} it, {res.status}), "
@@ -294,7 +295,7 @@ def markdown(rows: list[dict], long: dict, n: int, grid) -> str:
     ]
     for r in rows:
         lines.append(f"| {r['name']} | {r['status']} | {r['j_nlp']:.5g} | {r['j_bf']:.5g} | {r['jx_nlp']:.5g} | "
-                     f"{r['jx_bf']:.5g} | {r['t_nlp']:.3f} | {r['t_bf']:.2f} | {r['t_bf'] / r['t_nlp']:.0f}x | "
+                     f"{r['jx_bf']:.5g} | {r['t_nlp']:.3f} | {r['t_bf']:.2f} | {r['t_bf'] / r['t_nlp']:.1f}x | "
                      f"{r['runs']} / {r['iters']} | {r['build']:.2f} | {r['bf_verified']} |")
     lines += ["", "| 100-station problem | status | build [s] | first solve [s] | cold solve [s] (starts) "
               "| single start [s] | warm re-solve [s] (iterations) |", "|---|---|---|---|---|---|---|"]
