@@ -92,3 +92,22 @@ def test_the_continuation_lowers_the_exact_objective_of_the_polyline_spec(monkey
     base = solve(p).solver
     assert base.sharpness == p.solver.sharpness
     assert s.exact_objective < 0.97 * base.exact_objective
+
+
+def test_the_grid_schedule_is_returned_when_it_beats_the_nlp_on_the_exact_models():
+    """The testbed under the paper reading: its exact optimum lies against the 10 deg switch, which the
+    degree grid holds exactly (10.000 deg, 0.685 mm RMS); the NLP's continuation ends just short of it
+    (9.996 deg) or in the 87 deg basin, so the grid's schedule is returned, verified, with its J."""
+    p = load_problem(str(Path(__file__).resolve().parents[1] / "problems" / "testbed.yaml"))
+    p = dataclasses.replace(p, trench_model="paper")
+    r = solve(p)
+    s = r.solver
+    assert r.success and s.schedule_source == "grid-search"
+    assert s.exact_objective == s.grid_exact_objective
+    assert np.sqrt(s.exact_objective) < 0.69                        # RMS [mm]
+    beta = r.column("beta_t_deg")
+    np.testing.assert_allclose(np.abs(beta), 10.0, atol=1e-9)
+    u = np.vstack([r.column("s_t"), beta * DEG, r.column("s_d")])
+    assert verify(p, *u).passed
+    assert schedule_objective(p, *u, exact=True)["objective"] == pytest.approx(s.exact_objective, rel=1e-9)
+    assert "exact grid search" in r.message
