@@ -59,7 +59,7 @@ class Target:
         target does not care).
     kind : str
         The spec's target kind, for reports ("depth-width", "polyline",
-        "one-side", "ramp").
+        "one-side", "depth-ramp", "pile").
     tolerance : float or None
         Largest RMS profile error (achieved - target, weighted over the
         lateral grid) at any station for the target to count as reached [m];

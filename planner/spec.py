@@ -382,10 +382,10 @@ class OneSideTarget(_TargetBase):
                                   clean_weight=self.clean_weight)
 
 
-class RampTarget(_TargetBase):
+class DepthRampTarget(_TargetBase):
     """Depth varying linearly along the trench from ``depth_start`` (at ``x_start``) to ``depth_end`` (at ``x_end``)."""
 
-    kind: Literal["ramp"]
+    kind: Literal["depth-ramp"]
     depth_start: Depth
     depth_end: Depth
     width: Width
@@ -407,14 +407,18 @@ class RampTarget(_TargetBase):
         return self
 
     def build(self, y, x) -> Target:
-        return tg.ramp_target(y, x, depth_start=self.depth_start, depth_end=self.depth_end, width=self.width,
+        return tg.depth_ramp_target(y, x, depth_start=self.depth_start, depth_end=self.depth_end, width=self.width,
                               bottom_width=self.bottom_width, center_y=self.center_y, x_start=self.x_start,
                               x_end=self.x_end, outside_weight=self.outside_weight)
 
 
 TARGET_KINDS = {"depth-width": DepthWidthTarget, "polyline": PolylineTarget, "one-side": OneSideTarget,
-                "ramp": RampTarget}
-TargetSpec = Annotated[Union[DepthWidthTarget, PolylineTarget, OneSideTarget, RampTarget],
+                "depth-ramp": DepthRampTarget}
+
+#: Target kinds renamed, and what to write instead (the loader's message).
+RENAMED_KINDS = {"ramp": "renamed to 'depth-ramp' (a trench whose depth ramps along the pass); a ramp of piled "
+                         "soil is a multi-pass task: 'task: ramp'"}
+TargetSpec = Annotated[Union[DepthWidthTarget, PolylineTarget, OneSideTarget, DepthRampTarget],
                        Discriminator("kind")]
 
 

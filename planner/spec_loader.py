@@ -16,7 +16,7 @@ import yaml
 from pydantic import BaseModel, ValidationError
 
 from planner.problem import Problem
-from planner.spec import TARGET_KINDS, Spec, SpecError, TargetSpec, _show, _TargetBase
+from planner.spec import RENAMED_KINDS, TARGET_KINDS, Spec, SpecError, TargetSpec, _show, _TargetBase
 
 
 class _Loader(yaml.SafeLoader):
@@ -89,9 +89,9 @@ def _unwrap(t):
             return t
 
 
-def _model_at(loc: tuple):
-    """The pydantic model class at ``loc`` (pydantic's loc, tags included), for listing allowed keys."""
-    model: Any = Spec
+def _model_at(loc: tuple, root: type[BaseModel] = Spec):
+    """The pydantic model class at ``loc`` (pydantic's loc, tags included) below ``root``, for listing allowed keys."""
+    model: Any = root
     for part in loc:
         if model is TargetSpec:
             model = TARGET_KINDS.get(part)
@@ -113,10 +113,10 @@ _TYPE_REASONS = {
 }
 
 
-def _reason(err: dict) -> str:
+def _reason(err: dict, root: type[BaseModel] = Spec) -> str:
     typ = err["type"]
     if typ == "extra_forbidden":
-        model = _model_at(err["loc"][:-1])
+        model = _model_at(err["loc"][:-1], root)
         keys = ", ".join(model.model_fields) if model is not None else ""
         return "unknown key" + (f"; allowed: {keys}" if keys else "")
     if typ == "literal_error":
@@ -128,14 +128,17 @@ def _reason(err: dict) -> str:
     return _TYPE_REASONS.get(typ, err["msg"])
 
 
-def _format(err: dict, source: str) -> str:
+def _format(err: dict, source: str, root: type[BaseModel] = Spec) -> str:
     loc = _strip_tags(err["loc"])
     where = _loc(loc) or "<top level>"
     if err["type"] in ("missing", "union_tag_not_found"):
-        return f"{source}: {where}{'.kind' if err['type'] == 'union_tag_not_found' else ''}: {_reason(err)}"
+        return f"{source}: {where}{'.kind' if err['type'] == 'union_tag_not_found' else ''}: {_reason(err, root)}"
+    if err["type"] == "union_tag_invalid" and err.get("ctx", {}).get("tag") in RENAMED_KINDS:
+        old = err["ctx"]["tag"]
+        return f"{source}: {where}.kind = '{old}': {RENAMED_KINDS[old]}"
     if isinstance(err.get("input"), dict):  # a model-level rule: the path says enough
-        return f"{source}: {where}: {_reason(err)}"
-    return f"{source}: {where} = {_show(err.get('input'))}: {_reason(err)}"
+        return f"{source}: {where}: {_reason(err, root)}"
+    return f"{source}: {where} = {_show(err.get('input'))}: {_reason(err, root)}"
 
 
 def _leading_comment(text: str) -> str:
@@ -150,22 +153,34 @@ def _leading_comment(text: str) -> str:
     return " ".join(lines).strip()
 
 
-def parse_spec(data: Any, source: str = "<spec>", comment: str = "") -> Spec:
-    """Validate plain data (as loaded from YAML) into a :class:`Spec`; raises :class:`SpecError`."""
+def validate_spec(root: type[BaseModel], data: Any, source: str = "<spec>", comment: str = ""):
+    """Validate plain data (as loaded from YAML) into the pydantic model ``root``; raises :class:`SpecError`.
+
+    ``root`` is :class:`planner.spec.Spec` or a task schema (:mod:`planner.tasks.spec`); the
+    instance gets ``_source`` and ``_comment`` (the spec's leading comment).
+    """
     if data is None:
         raise SpecError(f"{source}: empty spec")
     if not isinstance(data, dict):
         raise SpecError(f"{source}: expected a mapping of keys at the top level, got {type(data).__name__}")
     try:
-        spec = Spec.model_validate(data)
+        spec = root.model_validate(data)
     except ValidationError as exc:
         errors = exc.errors()
         more = f" (and {len(errors) - 1} more)" if len(errors) > 1 else ""
         first = errors[0]
-        raise SpecError(_format(first, source) + more, _loc(_strip_tags(first["loc"]))) from None
+        raise SpecError(_format(first, source, root) + more, _loc(_strip_tags(first["loc"]))) from None
     spec._source = source
     spec._comment = comment
     return spec
+
+
+def parse_spec(data: Any, source: str = "<spec>", comment: str = "") -> Spec:
+    """Validate plain data (as loaded from YAML) into a :class:`Spec`; raises :class:`SpecError`."""
+    if isinstance(data, dict) and "task" in data:
+        raise SpecError(f"{source}: task = {_show(data['task'])}: a multi-pass task spec; load it with "
+                        f"planner.tasks.load_task (trenchplan solve does)", "task")
+    return validate_spec(Spec, data, source, comment)
 
 
 def read_yaml_text(text: str, source: str = "<spec>") -> Any:
@@ -196,6 +211,12 @@ def read_yaml_file(path: str | Path) -> Any:
     return read_yaml_text(read_spec_text(path), str(path))
 
 
+def read_spec_data(path: str | Path) -> tuple[Any, str, str]:
+    """(YAML data, leading comment, source name) of a spec file, unvalidated; one-line :class:`SpecError`."""
+    text = read_spec_text(path)
+    return read_yaml_text(text, str(path)), _leading_comment(text), str(path)
+
+
 def load_spec_text(text: str, source: str = "<spec>") -> Spec:
     """Parse and validate YAML text."""
     return parse_spec(read_yaml_text(text, source), source, _leading_comment(text))
@@ -212,4 +233,4 @@ def load_problem(path: str | Path) -> Problem:
 
 
 __all__ = ["load_spec", "load_spec_text", "parse_spec", "load_problem", "read_yaml_text", "read_spec_text",
-           "read_yaml_file"]
+           "read_yaml_file", "read_spec_data", "validate_spec"]

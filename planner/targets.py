@@ -119,7 +119,7 @@ def one_side_target(y: np.ndarray, stations: Sequence[float], *, depth: float, w
     return _target(y, [z] * len(stations), w, f"one-side-{pile_side}")
 
 
-def ramp_target(y: np.ndarray, stations: Sequence[float], *, depth_start: float, depth_end: float,
+def depth_ramp_target(y: np.ndarray, stations: Sequence[float], *, depth_start: float, depth_end: float,
                 width: float, bottom_width: float = 0.0, center_y: float = 0.0,
                 x_start: float | None = None, x_end: float | None = None,
                 outside_weight: float = 0.0) -> Target:
@@ -138,7 +138,26 @@ def ramp_target(y: np.ndarray, stations: Sequence[float], *, depth_start: float,
             for d in depths]
     w = _span_weight(np.asarray(y, dtype=float), center_y - 0.5 * width, center_y + 0.5 * width,
                      outside_weight)
-    return _target(y, rows, w, "ramp")
+    return _target(y, rows, w, "depth-ramp")
+
+
+def pile_target(y: np.ndarray, stations: Sequence[float], *, band: tuple[float, float],
+                heights: Sequence[float]) -> Target:
+    """Soil to be laid on a lateral band: height ``heights[k]`` [m] above the surface on ``band`` = (lo, hi) [m].
+
+    Weight 1 on the band, 0 elsewhere (the wheel's own cut and whatever else it
+    piles are free): the target of a pass that builds up (a ramp) or refills (a
+    backfill over a laid cable) the band beside the wheel. One row per station.
+    """
+    y = np.asarray(y, dtype=float)
+    lo, hi = float(band[0]), float(band[1])
+    if not hi > lo:
+        raise ValueError(f"pile band needs hi > lo, got {lo}, {hi}")
+    if len(heights) != len(stations):
+        raise ValueError(f"pile target needs one height per station, got {len(heights)} for {len(stations)}")
+    inside = (y >= lo - 1e-12) & (y <= hi + 1e-12)
+    rows = [np.where(inside, float(hk), 0.0) for hk in heights]
+    return _target(y, rows, inside.astype(float), "pile")
 
 
 def target_depths(target: Target) -> np.ndarray:
@@ -150,6 +169,6 @@ def target_depths(target: Target) -> np.ndarray:
 
 __all__ = [
     "DEFAULT_GRID_POINTS", "default_half_width", "lateral_grid", "depth_width_profile",
-    "polyline_profile", "depth_width_target", "polyline_target", "one_side_target", "ramp_target",
+    "polyline_profile", "depth_width_target", "polyline_target", "one_side_target", "depth_ramp_target", "pile_target",
     "target_depths",
 ]

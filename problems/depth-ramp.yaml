@@ -6,7 +6,7 @@ soil: toyoura
 rover: k10-mini
 trenching_wheel: rear-right
 trench: {length: 1.0, stations: 21, speed: 0.03}
-target: {kind: ramp, depth_start: 0.006, depth_end: 0.012, width: 0.05, bottom_width: 0.02, x_start: 0.2, x_end: 0.8}
+target: {kind: depth-ramp, depth_start: 0.006, depth_end: 0.012, width: 0.05, bottom_width: 0.02, x_start: 0.2, x_end: 0.8}
 constraints:
   traction_margin: 0.1
   rate_slip_ratio_t: 0.1

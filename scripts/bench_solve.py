@@ -66,7 +66,7 @@ def bench_problems(n: int) -> list[Problem]:
                 target=targets.one_side_target(y, x, depth=0.010, width=0.06, pile_side="right"),
                 constraints=Constraints(traction_margin=0.5, slip_angle_t=beta), **common),
         Problem(name="depth-ramp-lunar", soil=presets.soil("lunar"), trenching_wheel="rear-left",
-                target=targets.ramp_target(y, x, depth_start=0.006, depth_end=0.012, width=0.07),
+                target=targets.depth_ramp_target(y, x, depth_start=0.006, depth_end=0.012, width=0.07),
                 constraints=Constraints(traction_margin=0.1, slip_angle_t=beta, rate_slip_angle_t=60 * DEG,
                                         rate_slip_ratio_t=1.0),
                 weights=Weights(profile=1.0, smoothness=1e-2, energy=1e-3), **common),

@@ -21,7 +21,7 @@ soil: lunar
 rover: k10-mini
 trenching_wheel: rear-right
 trench: {length: 0.5, stations: 6, speed: 0.025}
-target: {kind: ramp, depth_start: 0.006, depth_end: 0.012, width: 0.06, bottom_width: 0.01}
+target: {kind: depth-ramp, depth_start: 0.006, depth_end: 0.012, width: 0.06, bottom_width: 0.01}
 constraints: {max_torque: 0.8, rate_slip_angle_t_deg: 10}
 """
 

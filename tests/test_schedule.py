@@ -125,7 +125,7 @@ def test_a_higher_traction_margin_never_lowers_the_objective():
 def test_rate_limits_hold_along_a_depth_ramp():
     x = tuple(np.linspace(0.0, 0.06, 7))
     limit = 30 * DEG                                                    # rad/s; dt = 0.33 s
-    p = base_problem(stations=x, target=targets.ramp_target(Y, x, depth_start=0.004, depth_end=0.013, width=0.06),
+    p = base_problem(stations=x, target=targets.depth_ramp_target(Y, x, depth_start=0.004, depth_end=0.013, width=0.06),
                      constraints=Constraints(traction_margin=0.5, slip_angle_t=Interval(0, 90 * DEG),
                                              rate_slip_angle_t=limit, rate_slip_ratio_t=0.5),
                      weights=Weights(profile=1.0, smoothness=1e-3))

@@ -149,8 +149,10 @@ def test_fixed_sinkage_testbed_spec():
     (lambda d: d.update(trench_model="text"), "trench_model = 'text': allowed reference or paper"),
     (lambda d: d.update(target={"kind": "polyline", "points": [[0, 0], [-0.01, -0.01]]}),
      "target.points = [[0, 0], [-0.01, -0.01]]: y must increase strictly"),
-    (lambda d: d.update(target={"kind": "ramp", "depth_start": 0.01, "depth_end": 0.02, "width": 0.05,
+    (lambda d: d.update(target={"kind": "depth-ramp", "depth_start": 0.01, "depth_end": 0.02, "width": 0.05,
                                 "grid": {"pts": 3}}), "target.grid.pts = 3: unknown key; allowed: half_width, points"),
+    (lambda d: d.update(target={"kind": "ramp", "depth_start": 0.01, "depth_end": 0.02, "width": 0.05}),
+     "target.kind = 'ramp': renamed to 'depth-ramp'"),
 ])
 def test_bad_values_are_rejected_with_yaml_path_and_reason(mutate, expected):
     assert expected in error_of(mutate)
@@ -234,3 +236,8 @@ def test_trench_model_key_selects_the_reading_default_reference():
     from planner.evaluation import stage_key
 
     assert stage_key(p, exact=True).trench_model == "paper"  # the exact verification uses the chosen reading
+
+
+def test_a_task_spec_is_not_a_single_pass_spec():
+    with pytest.raises(SpecError, match=r"task = 'ramp': a multi-pass task spec; load it with planner.tasks"):
+        parse_spec({"task": "ramp", "soil": "lunar"}, "t.yaml")

@@ -47,7 +47,7 @@ def test_the_set_covers_the_issue_list():
     # depth ramp: the target deepens along the trench from 6 to 12 mm
     ramp = problems["depth-ramp"]
     depth = -np.min(ramp.target.z_array(), axis=1)
-    assert ramp.target.kind == "ramp" and np.all(np.diff(depth) >= 0)
+    assert ramp.target.kind == "depth-ramp" and np.all(np.diff(depth) >= 0)
     assert depth[[0, -1]] == pytest.approx([0.006, 0.012])
     # infeasible: traction enforced on a 25 mm target (the solve's status is in test_regression_specs)
     bad = problems["infeasible"]

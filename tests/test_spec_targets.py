@@ -65,13 +65,13 @@ def test_one_side_target_penalises_piles_only_on_the_clean_side(side):
 
 
 def test_ramp_depth_varies_linearly_and_holds_beyond_its_ends():
-    t = tg.ramp_target(Y, X, depth_start=0.005, depth_end=0.015, width=0.06, x_start=0.2, x_end=0.8)
+    t = tg.depth_ramp_target(Y, X, depth_start=0.005, depth_end=0.015, width=0.06, x_start=0.2, x_end=0.8)
     d = tg.target_depths(t)
     assert d[0] == pytest.approx(0.005) and d[1] == pytest.approx(0.005)  # held before x_start
     assert d[-1] == pytest.approx(0.015) and d[-2] == pytest.approx(0.015)
     assert d[5] == pytest.approx(0.010)  # midway at x = 0.5 m
     assert np.all(np.diff(d) >= -1e-15)
-    assert len(t.z) == len(X) and t.kind == "ramp"
+    assert len(t.z) == len(X) and t.kind == "depth-ramp"
 
 
 def test_default_half_width_follows_the_wheel():
@@ -88,7 +88,7 @@ def test_every_target_kind_through_a_spec():
         "depth-width": {"kind": "depth-width", "depth": 0.01, "width": 0.05},
         "polyline": {"kind": "polyline", "points": [[-0.02, 0], [0, -0.01], [0.02, 0]]},
         "one-side-right": {"kind": "one-side", "depth": 0.01, "width": 0.04, "pile_side": "right"},
-        "ramp": {"kind": "ramp", "depth_start": 0.004, "depth_end": 0.012, "width": 0.05},
+        "depth-ramp": {"kind": "depth-ramp", "depth_start": 0.004, "depth_end": 0.012, "width": 0.05},
     }
     for kind, target in kinds.items():
         p = parse_spec({**common, "target": target}, "t.yaml").to_problem()
@@ -96,3 +96,15 @@ def test_every_target_kind_through_a_spec():
         assert p.target.z_array().shape == (5, 61)
         assert tg.target_depths(p.target).max() == pytest.approx(
             target.get("depth", target.get("depth_end", 0.01)))
+
+
+def test_pile_target_raises_only_its_band():
+    y = np.linspace(-0.09, 0.09, 61)
+    t = tg.pile_target(y, [0.0, 0.1, 0.2], band=(0.03, 0.06), heights=[0.0, 0.005, 0.01])
+    z, w = t.z_array(), np.asarray(t.weight)
+    inside = (y >= 0.03 - 1e-12) & (y <= 0.06 + 1e-12)
+    assert t.kind == "pile" and np.array_equal(w > 0, inside)
+    np.testing.assert_allclose(z[:, inside].max(axis=1), [0.0, 0.005, 0.01])
+    assert np.all(z[:, ~inside] == 0)
+    with pytest.raises(ValueError, match="hi > lo"):
+        tg.pile_target(y, [0.0], band=(0.06, 0.03), heights=[0.01])
