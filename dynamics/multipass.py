@@ -56,7 +56,7 @@ from .errors import ParameterError, check_range
 from .params import Rover, Soil
 from .rover import WHEEL_POSITIONS, is_front, terrain_loads, wheel_x, wheel_y
 from .terrain import HeightMap, project_to_path
-from .trench import evaluate_trench
+from .trench import DEFAULT_TRENCH_MODEL, evaluate_trench
 from .wheel import evaluate_wheel
 
 #: Relaxation factor of the Jacobi sweep (notes: ~0.5 avoids oscillation and order effects).
@@ -173,15 +173,15 @@ class _Window:
         self.valid = valid & (np.abs(lat) <= reach)
 
 
-def _section_tables(soil: Soil, rover: Rover, sinkage, slip_ratio, slip_angle, step: float):
+def _section_tables(soil: Soil, rover: Rover, sinkage, slip_ratio, slip_angle, step: float, trench_model: str):
     """(y_grid, dz (N, M)) of the trench model's cross-sections, through the CasADi trench Function."""
     probe = evaluate_trench(soil, rover.wheel, sinkage=sinkage, slip_ratio=slip_ratio, slip_angle=slip_angle,
-                            y_grid=[0.0])
+                            y_grid=[0.0], trench_model=trench_model)
     y_lo, y_hi = float(probe["y_vertices"].min()), float(probe["y_vertices"].max())
     n = max(int(math.ceil((y_hi - y_lo) / step)) + 1, 3)
     y = np.linspace(y_lo, y_hi, n)
     dz = evaluate_trench(soil, rover.wheel, sinkage=sinkage, slip_ratio=slip_ratio, slip_angle=slip_angle,
-                         y_grid=y)["z"]
+                         y_grid=y, trench_model=trench_model)["z"]
     return y, dz
 
 
@@ -374,7 +374,8 @@ def relax_slopes(height_map: HeightMap, friction_angle: float, *, band: np.ndarr
 
 def working_pass(height_map: HeightMap, soil: Soil, rover: Rover, centre_poses, trenching_wheel: str,
                  slip_ratio_t, slip_angle_t, slip_ratio_d, *, model: str = "closed-form",
-                 slip_sinkage: bool = False, relax: bool = True) -> PassOutcome:
+                 slip_sinkage: bool = False, trench_model: str = DEFAULT_TRENCH_MODEL,
+                 relax: bool = True) -> PassOutcome:
     """One working pass over ``height_map`` along ``centre_poses``; returns the new terrain and what the wheels did.
 
     Parameters
@@ -390,6 +391,8 @@ def working_pass(height_map: HeightMap, soil: Soil, rover: Rover, centre_poses, 
         (they drive straight, slip angle 0).
     model, slip_sinkage
         The wheel model used for sinkage from load (as the single-pass planner).
+    trench_model : str
+        The reading of the trench model (:data:`dynamics.trench.TRENCH_MODELS`), as the schedule's.
     relax : bool
         Run :func:`relax_slopes` on a band around the pass afterwards.
 
@@ -433,7 +436,7 @@ def working_pass(height_map: HeightMap, soil: Soil, rover: Rover, centre_poses, 
 
     displaced = 0.0
     for p in sorted(WHEEL_POSITIONS, key=lambda q: not is_front(q)):  # A4: front wheels first
-        table = _section_tables(soil, rover, sinkage[p], slips[p][0], slips[p][1], step)
+        table = _section_tables(soil, rover, sinkage[p], slips[p][0], slips[p][1], step, trench_model)
         floor = _footprint_floor(z, windows[p], wheel, slips[p][1], states[p]["entry_angle"],
                                  states[p]["exit_angle"], h)
         displaced += _carve(z, windows[p], floor, table) * h * h

@@ -22,7 +22,8 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 GOLDEN = ROOT / "tests" / "data" / "regression_specs.json"
-PROBLEMS = sorted((ROOT / "problems").glob("*.yaml"))
+#: The single-pass specs (``task:`` specs are multi-pass tasks: tests/test_tasks.py).
+PROBLEMS = sorted(p for p in (ROOT / "problems").glob("*.yaml") if not p.read_text().count("\ntask:"))
 
 #: Relative tolerance on the objective; absolute on s_t, s_d [-] and beta_t [deg].
 OBJECTIVE_RTOL = 1e-6

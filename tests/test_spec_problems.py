@@ -12,7 +12,9 @@ from dynamics.params import DEG
 from dynamics.trench import classify_shape, evaluate_trench
 from planner.spec import load_spec
 
-PROBLEMS = sorted((Path(__file__).resolve().parents[1] / "problems").glob("*.yaml"))
+#: The single-pass specs (``task:`` specs are multi-pass tasks: tests/test_tasks.py).
+PROBLEMS = sorted(p for p in (Path(__file__).resolve().parents[1] / "problems").glob("*.yaml")
+                  if not p.read_text().count("\ntask:"))
 
 
 def test_at_least_six_problems_ship():

@@ -4,6 +4,9 @@ result.json, schedule.csv, PNGs.
 ``--trench-model`` overrides the spec's ``trench_model`` (default reference: the
 authors' implementation); result.json records the reading used.
 
+A ``task:`` spec (cable_burial, ramp) is carried out pass by pass instead (:mod:`planner.tasks`):
+result.json, terrain.npz and the task PNGs.
+
 Exit status: 0 when the schedule is verified on the exact models
 (``status == "success"``), 1 when the solve ended otherwise (infeasible,
 not converged, verification failed: the files are still written and say why),
@@ -26,6 +29,13 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from planner.tasks import is_task_file, solve_task_file
+
+    if is_task_file(args.spec):  # task: cable_burial | ramp (multi-pass, planner.tasks)
+        task_result, paths = solve_task_file(args.spec, args.out, plots=not args.no_plots)
+        print(task_result.summary_line())
+        print(f"wrote {', '.join(str(p) for p in paths.values())}")
+        return 0 if task_result.success else 1
     from planner.output import solve_spec_file, summary_line
 
     result, paths = solve_spec_file(args.spec, args.out, progress=args.progress, plots=not args.no_plots,

@@ -1,0 +1,328 @@
+"""YAML task specs (``task: cable_burial`` / ``task: ramp``): pydantic schema and the typed :class:`Task`.
+
+A task spec shares soil, rover, trenching wheel, constraints, objective and
+solver options with the single-pass spec (:mod:`planner.spec`: the same
+classes, the same ranges) and adds the work site, the rover's start pose, the
+working-pass layout, the transit options and the task itself. SI throughout,
+angles in degrees in ``*_deg`` fields. Unknown keys, wrong types and
+out-of-range values are one line naming the YAML path and the allowed range
+(:class:`planner.spec.SpecError`, exit 2)::
+
+    cable_burial:
+      task: cable_burial
+      soil: toyoura
+      rover: k10-mini
+      trenching_wheel: rear-right
+      site: {x_range: [-1.2, 3.4], y_range: [-0.7, 0.8], spacing: 0.01, circles: [[1.0, 0.45, 0.12]]}
+      start: {x: -0.8, y: 0.5, heading_deg: 0}
+      cable: {route: [[0, 0], [1, -0.1], [2, 0]], diameter: 0.01, cover: 0.015}
+
+See docs/multipass.md for every key.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Annotated, Literal
+
+from pydantic import BeforeValidator, PrivateAttr, field_validator
+from pydantic_core import PydanticCustomError
+
+from dynamics.errors import ParameterError
+from dynamics.params import DEG, Rover, Soil
+from dynamics.rover import WheelPosition
+from dynamics.trench import DEFAULT_TRENCH_MODEL
+from planner.problem import Constraints, SolverOptions, Weights
+from planner.spec import (ConstraintsSpec, ObjectiveSpec, RoverSpec, SoilSpec, SolverSpec, SpecError, _BadPreset,
+                          _Missing, _Model, _preset_name, _ranged, _ranged_int, _show)
+
+Coord = _ranged(-1e3, 1e3, unit="m")
+Point = tuple[Coord, Coord]
+
+
+def _ordered_range(v):
+    if not v[0] < v[1]:
+        raise PydanticCustomError("order", "need min < max")
+    return v
+
+
+def _polyline(pts, least: int, what: str):
+    if len(pts) < least:
+        raise PydanticCustomError("points", f"need at least {least} points [x, y] ({what})")
+    for a, b in zip(pts, pts[1:]):
+        if math.hypot(b[0] - a[0], b[1] - a[1]) < 1e-6:
+            raise PydanticCustomError("points", "consecutive points must differ")
+    return pts
+
+
+class SiteSpec(_Model):
+    """The work site [m]: its rectangle, the height-map spacing, circular and polygonal obstacles."""
+
+    x_range: tuple[Coord, Coord]
+    y_range: tuple[Coord, Coord]
+    spacing: _ranged(0.002, 0.05, unit="m") = 0.01
+    circles: list[tuple[Coord, Coord, _ranged(0.0, 100.0, lo_open=True, unit="m")]] = []
+    polygons: list[list[Point]] = []
+
+    _order = field_validator("x_range", "y_range")(_ordered_range)
+
+    @field_validator("polygons")
+    @classmethod
+    def _polygons(cls, polys):
+        for p in polys:
+            _polyline(p, 3, "a polygon")
+        return polys
+
+
+class PoseSpec(_Model):
+    """A rover pose: centre (x, y) [m] and heading [deg] counter-clockwise from +x."""
+
+    x: Coord
+    y: Coord
+    heading_deg: _ranged(-360.0, 360.0, unit="deg") = 0.0
+
+
+class PassesSpec(_Model):
+    """Working passes: speed of travel [m/s] and the schedule's station spacing along the pass [m]."""
+
+    speed: _ranged(0.0, 1.0, lo_open=True, unit="m/s") = 0.03
+    station_spacing: _ranged(0.01, 1.0, unit="m") = 0.05
+
+
+class RoutesSpec(_Model):
+    """Transits (planner.routes, OMPL) and the no-go thresholds of the wheels between passes."""
+
+    planner: Literal["RRT", "EST", "KPIECE1"] = "RRT"
+    runs: _ranged_int(1, 50) = 2
+    time_limit: _ranged(0.0, 120.0, lo_open=True, unit="s") = 2.0
+    max_speed: _ranged(0.0, 2.0, lo_open=True, unit="m/s") = 0.1
+    max_curvature: _ranged(0.0, 100.0, lo_open=True, unit="1/m") = 5.0
+    trench_depth: _ranged(0.0, 1.0, lo_open=True, unit="m") = 0.015
+    pile_height: _ranged(0.0, 1.0, lo_open=True, unit="m") = 0.015
+    goal_tolerance: _ranged(0.0, 1.0, lo_open=True, unit="m") = 0.03
+    goal_tolerance_deg: _ranged(0.0, 180.0, lo_open=True, unit="deg") = 10.0
+    traction_margin: _ranged(-1e4, 1e4, unit="N") = 0.0
+    max_lead: _ranged(0.0, 10.0, lo_open=True, unit="m") = 1.2
+
+
+class CableSpec(_Model):
+    """The cable: its route [[x, y], ...] [m], diameter [m], the cover [m] it needs above its top."""
+
+    route: list[Point]
+    diameter: _ranged(0.0, 0.2, lo_open=True, unit="m")
+    cover: _ranged(0.0, 0.5, lo_open=True, unit="m")
+    pile_side: Literal["left", "right"] = "left"
+    trench_width: _ranged(0.0, 1.0, lo_open=True, unit="m") | None = None
+    depth_margin: _ranged(0.0, 0.1, unit="m") = 0.003
+    corridor_half_width: _ranged(0.0, 0.5, unit="m") | None = None
+
+    @field_validator("route")
+    @classmethod
+    def _route(cls, pts):
+        return _polyline(pts, 2, "a polyline")
+
+
+class CableLimits(_Model):
+    dig_passes: _ranged_int(1, 100) = 6
+    backfill_passes: _ranged_int(1, 100) = 8
+
+
+class RampGeometrySpec(_Model):
+    """The ramp: footprint polygon [m], height [m] (and slope [-] along ``axis``), tolerance [m]."""
+
+    footprint: list[Point]
+    axis: tuple[Point, Point] | None = None
+    target_height: _ranged(0.0, 0.5, lo_open=True, unit="m")
+    slope: _ranged(0.0, 1.0, lo_open=True) | None = None
+    tolerance: _ranged(0.0, 0.1, lo_open=True, unit="m") = 0.003
+    borrow_side: Literal["left", "right", "both"] = "both"
+
+    @field_validator("footprint")
+    @classmethod
+    def _footprint(cls, pts):
+        return _polyline(pts, 3, "a polygon")
+
+    @field_validator("axis")
+    @classmethod
+    def _axis(cls, ax):
+        if ax is not None:
+            _polyline(list(ax), 2, "two points")
+        return ax
+
+
+class RampLimits(_Model):
+    passes: _ranged_int(1, 100) = 10
+
+
+class _TaskBase(_Model):
+    name: str | None = None
+    description: str | None = None
+    soil: Annotated[SoilSpec, BeforeValidator(_preset_name)]
+    rover: Annotated[RoverSpec, BeforeValidator(_preset_name)]
+    trenching_wheel: WheelPosition
+    seed: _ranged_int(0, 2**20) = 0
+    trench_model: Literal["reference", "paper"] = DEFAULT_TRENCH_MODEL
+    site: SiteSpec
+    start: PoseSpec
+    passes: PassesSpec = PassesSpec()
+    routes: RoutesSpec = RoutesSpec()
+    constraints: ConstraintsSpec = ConstraintsSpec()
+    objective: ObjectiveSpec = ObjectiveSpec()
+    solver: SolverSpec = SolverSpec()
+
+    _source: str = PrivateAttr(default="<spec>")
+    _comment: str = PrivateAttr(default="")
+
+    def _common(self) -> dict:
+        try:
+            soil, rover = self.soil.build(), self.rover.build()
+        except ParameterError as exc:
+            path = exc.field.replace("wheel.", "rover.wheel.") if exc.field.startswith("wheel.") else exc.field
+            raise SpecError(f"{self._source}: {path} = {_show(exc.value)}: allowed {exc.allowed}", path) from None
+        except (_Missing, _BadPreset) as exc:
+            raise SpecError(f"{self._source}: {exc}", exc.path) from None
+        s, r = self.site, self.routes
+        return dict(
+            name=self.name or Path(self._source).stem, description=(self.description or self._comment).strip(),
+            soil=soil, rover=rover, trenching_wheel=self.trenching_wheel, seed=self.seed,
+            trench_model=self.trench_model,
+            x_range=s.x_range, y_range=s.y_range, spacing=s.spacing,
+            circles=tuple(tuple(c) for c in s.circles), polygons=tuple(tuple(map(tuple, p)) for p in s.polygons),
+            start=(self.start.x, self.start.y, self.start.heading_deg * DEG),
+            speed=self.passes.speed, station_spacing=self.passes.station_spacing,
+            routes=RouteOptions(planner=r.planner, runs=r.runs, time_limit=r.time_limit, max_speed=r.max_speed,
+                                max_curvature=r.max_curvature, trench_depth=r.trench_depth,
+                                pile_height=r.pile_height, goal_tolerance=r.goal_tolerance,
+                                goal_tolerance_yaw=r.goal_tolerance_deg * DEG, traction_margin=r.traction_margin,
+                                max_lead=r.max_lead),
+            constraints=self.constraints.build(rover), weights=self.objective.build(), solver=self.solver.build())
+
+
+class CableBurialSpec(_TaskBase):
+    """``task: cable_burial``: dig along the route, lay the cable, backfill it under the cover."""
+
+    task: Literal["cable_burial"]
+    cable: CableSpec
+    limits: CableLimits = CableLimits()
+
+    def to_task(self) -> "Task":
+        c, common = self.cable, self._common()
+        width = c.trench_width if c.trench_width is not None else c.diameter + 0.04
+        if not width > c.diameter:
+            raise SpecError(f"{self._source}: cable.trench_width = {width:g}: allowed (cable.diameter, 1] m "
+                            f"(the cable must fit)", "cable.trench_width")
+        cable = CableTask(route=tuple(map(tuple, c.route)), diameter=c.diameter, cover=c.cover,
+                          pile_side=c.pile_side, trench_width=width, depth_margin=c.depth_margin,
+                          corridor_half_width=(c.corridor_half_width if c.corridor_half_width is not None
+                                               else 0.5 * c.diameter + 0.005),
+                          dig_passes=self.limits.dig_passes, backfill_passes=self.limits.backfill_passes)
+        return Task(kind="cable_burial", cable=cable, **common)
+
+
+class RampSpec(_TaskBase):
+    """``task: ramp``: pile soil into a footprint until its surface is within tolerance of the target."""
+
+    task: Literal["ramp"]
+    ramp: RampGeometrySpec
+    limits: RampLimits = RampLimits()
+
+    def to_task(self) -> "Task":
+        r = self.ramp
+        axis = r.axis if r.axis is not None else (r.footprint[0], r.footprint[1])
+        ramp = RampTask(footprint=tuple(map(tuple, r.footprint)), axis=tuple(map(tuple, axis)),
+                        target_height=r.target_height, slope=r.slope, tolerance=r.tolerance,
+                        borrow_side=r.borrow_side, passes=self.limits.passes)
+        return Task(kind="ramp", ramp=ramp, **self._common())
+
+
+#: ``task:`` values and their schema.
+TASK_KINDS = {"cable_burial": CableBurialSpec, "ramp": RampSpec}
+
+
+@dataclass(frozen=True)
+class RouteOptions:
+    """Transit options (SI, radians) handed to :func:`planner.routes.plan_route`."""
+
+    planner: str = "RRT"
+    runs: int = 2
+    time_limit: float = 2.0
+    max_speed: float = 0.1
+    max_curvature: float = 5.0
+    trench_depth: float = 0.015
+    pile_height: float = 0.015
+    goal_tolerance: float = 0.03
+    goal_tolerance_yaw: float = 10.0 * DEG
+    traction_margin: float = 0.0
+    max_lead: float = 1.2
+
+
+@dataclass(frozen=True)
+class CableTask:
+    """Cable burial (SI): route [m], diameter, cover, trench width, margins [m], pass limits."""
+
+    route: tuple
+    diameter: float
+    cover: float
+    pile_side: str
+    trench_width: float
+    depth_margin: float
+    corridor_half_width: float
+    dig_passes: int
+    backfill_passes: int
+
+    @property
+    def required_depth(self) -> float:
+        """Floor depth below the undisturbed surface [m]: diameter + cover + margin (the cable lies on the floor)."""
+        return self.diameter + self.cover + self.depth_margin
+
+
+@dataclass(frozen=True)
+class RampTask:
+    """Ramp (SI): footprint polygon, axis [m], target height [m], slope [-] or None, tolerance [m], pass limit."""
+
+    footprint: tuple
+    axis: tuple
+    target_height: float
+    slope: float | None
+    tolerance: float
+    borrow_side: str
+    passes: int
+
+
+@dataclass(frozen=True)
+class Task:
+    """A validated task, plain data in SI units (radians): what :func:`planner.tasks.plan_task` consumes."""
+
+    kind: str
+    name: str
+    description: str
+    soil: Soil
+    rover: Rover
+    trenching_wheel: str
+    seed: int
+    trench_model: str
+    x_range: tuple
+    y_range: tuple
+    spacing: float
+    circles: tuple
+    polygons: tuple
+    start: tuple
+    speed: float
+    station_spacing: float
+    routes: RouteOptions
+    constraints: Constraints
+    weights: Weights
+    solver: SolverOptions
+    cable: CableTask | None = None
+    ramp: RampTask | None = None
+
+    def to_dict(self) -> dict:
+        """Plain data (the ``problem`` of result.json); infinities as None."""
+        from planner.result import _jsonable
+
+        return _jsonable(asdict(self))
+
+
+__all__ = ["TASK_KINDS", "CableBurialSpec", "RampSpec", "Task", "CableTask", "RampTask", "RouteOptions"]

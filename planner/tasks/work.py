@@ -1,0 +1,374 @@
+"""The state of a task as it is carried out: terrain, rover pose, the passes so far; working passes and transits.
+
+A task is a thin layer over the single-pass solver: every working pass is a
+:class:`planner.problem.Problem` whose stations are arc lengths along the pass
+and whose target is built from the terrain the pass meets, solved by
+:func:`planner.schedule.solve` (and so verified on the exact models), then
+carried out on the height map by :func:`dynamics.multipass.working_pass`.
+Between working passes the rover transits with :func:`planner.routes.plan_route`.
+
+Pass geometry. A working pass is the trenching wheel's path (``wheel_path``,
+stations every ``station_spacing``). To get onto it the rover needs a pose from
+which it can drive straight onto the pass: the wheels of a rover that works
+the same line again roll in their own earlier ruts, which the transit checker
+rightly forbids. So each pass has a **lead-in**: the rover's pose at the
+pass's first station moved back along its heading, in 1 cm steps, until the
+transit checker accepts it (at most ``routes.max_lead``), and a **lead-out**
+likewise forward from its last station. Leads are straight, driven at the
+transit speed, checked against the site and the obstacles (the whole rover
+footprint, every centimetre), not against the keep-out masks (they run in the
+pass's own tracks). Transits and leads do not change the terrain (the routes
+planner reads the height map; only working passes carve it).
+
+Order. Each working pass can be driven either way along its line; of the
+directions whose rover footprint clears the obstacles, the one whose lead-in
+pose is nearest to the rover (Reeds-Shepp distance with the rover's turning
+radius, OMPL's ``ReedsSheppStateSpace``) is planned first, the other if that
+transit fails: a greedy nearest-start order that turns dig and backfill passes
+into back-and-forth runs instead of returning to the same end.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from dynamics.multipass import PassOutcome, centre_poses_for, path_headings, working_pass
+from dynamics.terrain import HeightMap, evaluate_height
+from planner.problem import Problem, Target
+from planner.tasks.spec import Task
+
+#: Step [m] of the lead-in / lead-out search and of the footprint check along a pass.
+LEAD_STEP = 0.01
+
+#: A lead goes this far [m] beyond the first pose the transit checker accepts (every pose up to it
+#: accepted too): the route search checks its states with a padded, stricter checker except within a
+#: few steps of its start and goal, so a transit must not start or end on the edge of a rut.
+LEAD_MARGIN = 0.05
+
+
+@dataclass
+class PassRecord:
+    """One step of a task (SI): a working pass, a transit, or the lay-cable step.
+
+    ``kind``: dig | lay | backfill | pile | transit. ``path``: (M, 3) rover centre
+    poses [x, y, heading] (a working pass: lead-in, stations, lead-out).
+    ``stations``: the working pass's schedule (arc s [m], t [s], s_t, beta_t_deg,
+    s_d, sinkage [m]) and ``achieved`` what the terrain shows after it (floor depth
+    or height per station, see the task). ``duration`` [s], ``energy`` [J],
+    ``soil_moved`` [m^3], ``timing`` [s] by part (ompl, nlp, terrain).
+    """
+
+    kind: str
+    path: np.ndarray
+    message: str = ""
+    wheel_path: np.ndarray | None = None
+    stations: list = field(default_factory=list)
+    achieved: dict = field(default_factory=dict)
+    duration: float = 0.0
+    energy: float = 0.0
+    soil_moved: float = 0.0
+    lead: tuple = (0.0, 0.0)
+    direction: str = "forward"
+    timing: dict = field(default_factory=dict)
+
+    def to_dict(self) -> dict:
+        out = {"kind": self.kind, "message": self.message,
+               "path": np.round(self.path, 6).tolist(), "duration": self.duration, "energy": self.energy,
+               "soil_moved": self.soil_moved, "timing": self.timing}
+        if self.kind != "transit":
+            out["direction"] = self.direction
+        if self.wheel_path is not None:
+            out["wheel_path"] = np.round(self.wheel_path, 6).tolist()
+        if self.kind in ("dig", "backfill", "pile"):
+            out["lead_in"], out["lead_out"] = self.lead
+            out["stations"] = self.stations
+        out.update(self.achieved)
+        return out
+
+
+class TaskFailed(Exception):
+    """A task that cannot be completed: ``status`` (infeasible, not-converged, ...) and a one-line message."""
+
+    def __init__(self, status: str, message: str, details: dict | None = None):
+        super().__init__(message)
+        self.status, self.message, self.details = status, message, details or {}
+
+
+def resample(path, spacing: float) -> np.ndarray:
+    """The polyline's vertices with every segment split into pieces of at most ``spacing`` [m]."""
+    p = np.asarray(path, dtype=float)
+    out = [p[0]]
+    for a, b in zip(p[:-1], p[1:]):
+        n = max(1, math.ceil(np.linalg.norm(b - a) / spacing - 1e-9))
+        out.extend(a + (b - a) * (i / n) for i in range(1, n + 1))
+    return np.array(out)
+
+
+def extend(path, distance: float) -> np.ndarray:
+    """The polyline with both ends prolonged straight by ``distance`` [m] (new end vertices)."""
+    p = np.asarray(path, dtype=float)
+    u0 = (p[1] - p[0]) / np.linalg.norm(p[1] - p[0])
+    u1 = (p[-1] - p[-2]) / np.linalg.norm(p[-1] - p[-2])
+    return np.vstack([p[0] - distance * u0, p, p[-1] + distance * u1])
+
+
+def right_normals(path) -> np.ndarray:
+    """Unit vectors (N, 2) to the right of travel at each vertex (from :func:`path_headings`)."""
+    h = path_headings(path)
+    return np.column_stack([np.sin(h), -np.cos(h)])
+
+
+def offset(path, distance: float) -> np.ndarray:
+    """The polyline moved ``distance`` [m] to the right of travel (left if negative), vertex by vertex."""
+    p = np.asarray(path, dtype=float)
+    return p + distance * right_normals(p)
+
+
+def arc_lengths(path) -> np.ndarray:
+    p = np.asarray(path, dtype=float)
+    return np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(p, axis=0), axis=1))])
+
+
+def across(height_map: HeightMap, path, half_width: float, reduce: str, n: int = 9) -> np.ndarray:
+    """Surface [m] at each vertex reduced (min / max / mean) over ``n`` points across it within +-half_width."""
+    p = np.asarray(path, dtype=float)
+    nr = right_normals(p)
+    d = np.linspace(-half_width, half_width, n)
+    pts = p[:, None, :] + d[None, :, None] * nr[:, None, :]
+    z = evaluate_height(height_map, pts[..., 0], pts[..., 1])
+    return getattr(np, reduce)(z, axis=1)
+
+
+class TaskRun:
+    """A task being carried out: the terrain, the rover's pose and the records so far."""
+
+    def __init__(self, task: Task):
+        from planner.routes import Footprint, Site
+
+        self.task = task
+        self.site = Site(task.x_range, task.y_range, circles=task.circles, polygons=task.polygons)
+        self.footprint = Footprint.of(task.rover)
+        h = task.spacing  # the map reaches one node beyond the site (no round-off at its edges)
+        self.height_map = HeightMap.flat((task.x_range[0] - h, task.x_range[1] + h),
+                                         (task.y_range[0] - h, task.y_range[1] + h), h)
+        self.z0 = np.array(self.height_map.z)
+        self.pose = tuple(float(v) for v in task.start)
+        self.records: list[PassRecord] = []
+        self.cable_route: np.ndarray | None = None
+        self.cable_half_width = 0.0
+        self.timing = {"ompl": 0.0, "nlp": 0.0, "terrain": 0.0}
+        self.n_working = 0
+        self.snapshots: list = []  # (label, z) after each working pass, for the pass-by-pass strip
+        why = self.site.footprint_violation(self.footprint, *self.pose)
+        if why is not None:
+            raise TaskFailed("infeasible", f"start pose ({self.pose[0]:g} m, {self.pose[1]:g} m): rover footprint {why}")
+
+    # -- terrain and keep-out -------------------------------------------------------
+    @property
+    def initial_map(self) -> HeightMap:
+        hm = self.height_map
+        return HeightMap(hm.x0, hm.y0, hm.spacing, self.z0)
+
+    def keepout(self):
+        from planner.routes import KeepOut
+
+        r = self.task.routes
+        return KeepOut(self.height_map, self.z0, trench_depth=r.trench_depth, pile_height=r.pile_height,
+                       cable_route=self.cable_route, cable_half_width=self.cable_half_width)
+
+    def checker(self):
+        """The transit validity checker on the current terrain (no wheel may enter trenches, piles, the corridor)."""
+        from planner.routes.propagate import TerrainRover
+        from planner.routes.traction import traction_table
+        from planner.routes.validity import RouteChecker
+
+        t = self.task
+        terrain = TerrainRover(t.rover, self.height_map, traction_table(t.soil, t.rover), 0.005)
+        return RouteChecker(self.site, self.keepout(), terrain, exempt_wheels=(),
+                            traction_margin=t.routes.traction_margin)
+
+    # -- geometry of a pass ---------------------------------------------------------
+    def footprint_clear(self, poses: np.ndarray) -> str | None:
+        """None if the rover footprint clears the site and obstacles along the poses (every LEAD_STEP), else why."""
+        for a, b in zip(poses[:-1], poses[1:]):
+            n = max(1, math.ceil(np.linalg.norm(b[:2] - a[:2]) / LEAD_STEP))
+            for i in range(n + 1):
+                p = a + (b - a) * (i / n)
+                why = self.site.footprint_violation(self.footprint, *p)
+                if why is not None:
+                    return f"rover footprint {why} at ({p[0]:.3f} m, {p[1]:.3f} m)"
+        return None
+
+    def lead(self, pose, sign: int, checker) -> tuple[float, str | None]:
+        """Shortest straight lead [m] from ``pose`` (back: sign -1, on: +1) to a pose the transit checker accepts."""
+        x, y, yaw = pose
+        c, s = math.cos(yaw), math.sin(yaw)
+        n = int(math.floor(self.task.routes.max_lead / LEAD_STEP))
+        margin = int(round(LEAD_MARGIN / LEAD_STEP))
+        last, first_ok = None, None
+        for k in range(n + 1):
+            d = k * LEAD_STEP
+            p = (x + sign * d * c, y + sign * d * s, yaw)
+            why = self.site.footprint_violation(self.footprint, *p)
+            if why is not None:
+                return math.nan, f"rover footprint {why}"
+            last = checker.violation(*p)
+            if last is None:
+                first_ok = k if first_ok is None else first_ok
+                if k - first_ok >= margin:
+                    return d, None
+            else:
+                first_ok = None
+        return math.nan, last
+
+    @staticmethod
+    def _along(pose, d: float):
+        x, y, yaw = pose
+        return (x + d * math.cos(yaw), y + d * math.sin(yaw), yaw)
+
+    def _rs_distance(self, a, b) -> float:
+        from ompl import base as ob
+
+        space = ob.ReedsSheppStateSpace(1.0 / self.task.routes.max_curvature)
+        sa, sb = space.allocState(), space.allocState()
+        for st, p in ((sa, a), (sb, b)):
+            st.setX(float(p[0]))
+            st.setY(float(p[1]))
+            st.setYaw(float(p[2]))
+        return float(space.distance(sa, sb))
+
+    # -- transits -----------------------------------------------------------------
+    def transit(self, goal) -> PassRecord | str:
+        """Plan a transit from the rover's pose to ``goal``; the record, or why there is none."""
+        from planner.routes import plan_route
+
+        t, r = self.task, self.task.routes
+        if math.hypot(goal[0] - self.pose[0], goal[1] - self.pose[1]) <= r.goal_tolerance and \
+                abs(math.remainder(goal[2] - self.pose[2], 2 * math.pi)) <= r.goal_tolerance_yaw:
+            return PassRecord("transit", np.array([self.pose]), "already there")
+        plan = plan_route(self.site, self.keepout(), t.rover, t.soil, self.pose, goal,
+                          goal_tolerance=(r.goal_tolerance, r.goal_tolerance_yaw), trenching_wheel=None,
+                          seed=t.seed + len(self.records), runs=r.runs, time_limit=r.time_limit,
+                          planner=r.planner, traction_margin=r.traction_margin, max_speed=r.max_speed,
+                          max_curvature=r.max_curvature)
+        self.timing["ompl"] += plan.planning_time
+        if not plan.ok:
+            return plan.message
+        return PassRecord("transit", plan.path, plan.message, duration=plan.duration,
+                          energy=float(plan.energy or 0.0), timing={"ompl": plan.planning_time})
+
+    # -- working passes -------------------------------------------------------------
+    def working_pass(self, kind: str, line: np.ndarray, make_target, measure, *, reversible: bool = True) -> PassRecord:
+        """Plan and carry out one working pass along ``line`` (the trenching wheel's path, either direction).
+
+        ``make_target(wheel_path, direction) -> Target`` builds the pass's target from the
+        current terrain (lateral y right of travel); ``measure(run) -> dict`` is what the
+        terrain shows after it (stored in the record's ``achieved``).
+        """
+        t = self.task
+        label = f"{kind} pass {self.n_working + 1}"
+        candidates, reasons = [], []
+        checker = self.checker()
+        for direction, path in (("forward", line), ("reverse", line[::-1])) if reversible else (("forward", line),):
+            poses = centre_poses_for(t.rover, t.trenching_wheel, path)
+            why = self.footprint_clear(poses)
+            if why is not None:
+                reasons.append(f"{direction}: {why}")
+                continue
+            d_in, why_in = self.lead(tuple(poses[0]), -1, checker)
+            if why_in is not None:
+                reasons.append(f"{direction}: no clear lead-in within {t.routes.max_lead:g} m ({why_in})")
+                continue
+            pre = self._along(tuple(poses[0]), -d_in)
+            candidates.append((self._rs_distance(self.pose, pre), direction, path, poses, d_in, pre))
+        if not candidates:
+            raise TaskFailed("infeasible", f"{label}: no way along the line: " + "; ".join(reasons))
+        candidates.sort(key=lambda c: c[0])
+        transit = None
+        for _, direction, path, poses, d_in, pre in candidates:
+            transit = self.transit(pre)
+            if isinstance(transit, PassRecord):
+                break
+            reasons.append(f"{direction}: transit failed: {transit}")
+        if not isinstance(transit, PassRecord):
+            raise TaskFailed("infeasible", f"{label}: " + "; ".join(reasons))
+        if len(transit.path) > 1:
+            self.records.append(transit)
+        # the schedule on the terrain this pass meets
+        arcs = arc_lengths(path)
+        target = make_target(path, direction)
+        problem = self.pass_problem(f"{t.name}-{kind}-{self.n_working + 1}", arcs, target)
+        t0 = time.perf_counter()
+        from planner.schedule import schedule_objective, solve
+
+        result = solve(problem)
+        nlp_time = time.perf_counter() - t0
+        self.timing["nlp"] += nlp_time
+        if not result.success:
+            raise TaskFailed("infeasible" if result.status == "infeasible" else result.status,
+                             f"{label}: the schedule solver says {result.status}: {result.message}")
+        s_t, s_d = result.column("s_t"), result.column("s_d")
+        beta_t = np.clip(np.radians(result.column("beta_t_deg")), -0.5 * np.pi, 0.5 * np.pi)  # deg round trip
+        energy = schedule_objective(problem, s_t, beta_t, s_d, exact=True)["energy"]
+        t0 = time.perf_counter()
+        outcome: PassOutcome = working_pass(self.height_map, t.soil, t.rover, poses, t.trenching_wheel, s_t, beta_t,
+                                            s_d, model=t.solver.model, trench_model=t.trench_model)
+        terrain_time = time.perf_counter() - t0
+        self.timing["terrain"] += terrain_time
+        self.height_map = outcome.height_map
+        d_out, why_out = self.lead(tuple(poses[-1]), +1, self.checker())
+        if why_out is not None:
+            raise TaskFailed("infeasible", f"{label}: no clear lead-out within {t.routes.max_lead:g} m ({why_out})")
+        post = self._along(tuple(poses[-1]), d_out)
+        lead_in = [self._along(tuple(poses[0]), -d_in)]
+        full = np.vstack([lead_in, poses, [post]])
+        why = self.footprint_clear(full)
+        if why is not None:  # the leads themselves (the stations were checked above)
+            raise TaskFailed("infeasible", f"{label}: lead: {why}")
+        self.pose = post
+        self.n_working += 1
+        stations = [{"s": float(a), "t": float(a / t.speed), "s_t": float(st.s_t), "beta_t_deg": float(st.beta_t_deg),
+                     "s_d": float(st.s_d), "sinkage": float(st.sinkage), "planned_depth": float(st.depth)}
+                    for a, st in zip(arcs, result.stations)]
+        rec = PassRecord(kind, full, f"{label} ({direction}): {result.message}", wheel_path=path, stations=stations,
+                         duration=float(arcs[-1] / t.speed + (d_in + d_out) / t.routes.max_speed),
+                         energy=float(energy), soil_moved=float(outcome.displaced_volume), lead=(d_in, d_out),
+                         direction=direction,
+                         timing={"nlp": nlp_time, "terrain": terrain_time, "relax_iterations": outcome.relax.iterations})
+        rec.achieved = measure(self, rec)
+        self.records.append(rec)
+        self.snapshots.append((f"{self.n_working}: {kind} ({direction})", np.array(self.height_map.z)))
+        return rec
+
+    def pass_problem(self, name: str, arcs: np.ndarray, target: Target) -> Problem:
+        t = self.task
+        return Problem(name=name, soil=t.soil, rover=t.rover, trenching_wheel=t.trenching_wheel,
+                       stations=tuple(float(a) for a in arcs), speed=t.speed, target=target,
+                       constraints=t.constraints, weights=t.weights, solver=t.solver,
+                       trench_model=t.trench_model, description=f"working pass of task {t.name}")
+
+    def lay(self, record: PassRecord) -> None:
+        self.records.append(record)
+
+    # -- totals --------------------------------------------------------------------
+    def totals(self) -> dict:
+        working = [r for r in self.records if r.kind in ("dig", "backfill", "pile")]
+        return {"time": float(sum(r.duration for r in self.records)),
+                "energy": float(sum(r.energy for r in self.records)),
+                "soil_moved": float(sum(r.soil_moved for r in self.records)),
+                "passes": len(working),
+                "transits": sum(1 for r in self.records if r.kind == "transit"),
+                "planning_time": dict(self.timing)}
+
+
+def station_target(base: Target, rows) -> Target:
+    """``base`` with one target row per station (the weights and grid kept)."""
+    return replace(base, z=tuple(tuple(float(v) for v in row) for row in rows))
+
+
+__all__ = ["PassRecord", "TaskFailed", "TaskRun", "resample", "extend", "offset", "right_normals", "arc_lengths",
+           "across", "station_target", "LEAD_STEP"]

@@ -1,0 +1,211 @@
+"""Multi-pass tasks (planner.tasks): the shipped cable burial and ramp, impossible tasks, seeds, transits, specs."""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+from matplotlib.path import Path as MplPath
+
+from dynamics.multipass import site_volume, wheel_poses
+from dynamics.presets import rover
+from dynamics.terrain import HeightMap, evaluate_height
+from planner.spec import SpecError
+from planner.tasks import load_task, plan_task, solve_task_file
+from planner.tasks.plots import TASK_FIGURES
+from tests.test_routes import footprint_points  # the rover's plan-view rectangle, sampled
+
+ROOT = Path(__file__).resolve().parents[1]
+PROBLEMS = ROOT / "problems"
+ROVER = rover("k10-mini")
+
+
+def run_cli(*args) -> subprocess.CompletedProcess:
+    code = "import sys; from planner.cli import main; sys.exit(main())"
+    return subprocess.run([sys.executable, "-c", code, *map(str, args)], capture_output=True, text=True, cwd=ROOT,
+                          env={"MPLBACKEND": "Agg", "OMP_NUM_THREADS": "1", "PATH": "/usr/bin:/bin"})
+
+
+@pytest.fixture(scope="module")
+def cable(tmp_path_factory):
+    out = tmp_path_factory.mktemp("cable")
+    result, paths = solve_task_file(PROBLEMS / "cable-burial.yaml", out)
+    return result, paths, json.loads((out / "result.json").read_text()), np.load(out / "terrain.npz")
+
+
+def across_route(hm: HeightMap, route: np.ndarray, half: float, n: int = 21) -> np.ndarray:
+    """Surface heights (N, n) across each route point within +-half (an independent sampling)."""
+    d = np.gradient(route, axis=0)
+    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    normal = np.column_stack([d[:, 1], -d[:, 0]])
+    off = np.linspace(-half, half, n)
+    pts = route[:, None, :] + off[None, :, None] * normal[:, None, :]
+    return evaluate_height(hm, pts[..., 0], pts[..., 1])
+
+
+def test_shipped_cable_burial_is_completed_and_the_cover_holds_on_the_final_map(cable):
+    result, paths, js, terrain = cable
+    assert result.success and js["status"] == "success", js["message"]
+    kinds = [p["kind"] for p in js["passes"]]
+    assert kinds.count("lay") == 1 and "dig" in kinds and "backfill" in kinds
+    assert kinds.index("lay") > max(i for i, k in enumerate(kinds) if k == "dig")
+    assert kinds.index("lay") < min(i for i, k in enumerate(kinds) if k == "backfill")
+    c = js["cable"]
+    route, top = np.asarray(c["route"]), np.asarray(c["top_z"])
+    assert np.linalg.norm(np.diff(route, axis=0), axis=1).sum() >= 2.0  # a >= 2 m route
+    spec = js["problem"]["cable"]
+    assert (spec["diameter"], c["cover_required"]) == (0.01, spec["cover"])
+    hm = HeightMap(float(terrain["x"][0]), float(terrain["y"][0]), float(np.diff(terrain["x"])[0]), terrain["z"])
+    cover = across_route(hm, route, spec["diameter"] / 2).min(axis=1) - top
+    assert np.all(cover >= spec["cover"] - 1e-9)
+    np.testing.assert_allclose(cover, c["cover"], atol=2e-4)  # the result says what the map shows
+    # the cable lies on the floor the dig passes left, deep enough
+    hm0 = HeightMap(hm.x0, hm.y0, hm.spacing, terrain["z0"])
+    need = spec["diameter"] + spec["cover"] + spec["depth_margin"]
+    assert np.all(top - spec["diameter"] <= across_route(hm0, route, 0).mean(axis=1) - need + 1e-9)
+    # soil is moved, not made: the site's volume is the initial one
+    assert site_volume(hm, -0.1) == pytest.approx(site_volume(hm0, -0.1), rel=1e-9)
+    assert js["totals"]["passes"] == sum(k in ("dig", "backfill") for k in kinds)
+    assert js["totals"]["time"] == pytest.approx(sum(p["duration"] for p in js["passes"]))
+    for name in ("result.json", "terrain.npz") + TASK_FIGURES:
+        assert name in paths and paths[name].stat().st_size > 0
+
+
+def test_working_passes_record_their_schedules_and_depths(cable):
+    _, _, js, _ = cable
+    for p in js["passes"]:
+        path = np.asarray(p["path"])
+        assert path.ndim == 2 and path.shape[1] == 3
+        if p["kind"] in ("dig", "backfill"):
+            assert p["stations"] and {"s", "s_t", "beta_t_deg", "s_d", "sinkage"} <= set(p["stations"][0])
+            assert ("achieved_depth" if p["kind"] == "dig" else "achieved_cover") in p
+    digs = [np.asarray(p["achieved_depth"]) for p in js["passes"] if p["kind"] == "dig"]
+    assert np.all(np.diff([d.mean() for d in digs]) > 0)  # every dig pass deepens the trench
+    dirs = [p["direction"] for p in js["passes"] if p["kind"] == "dig"]
+    assert "forward" in dirs and "reverse" in dirs  # back and forth, not back to the same end
+
+
+def densify(path: np.ndarray, step: float = 0.005) -> np.ndarray:
+    out = [path[0]]
+    for a, b in zip(path[:-1], path[1:]):
+        n = max(1, math.ceil(np.hypot(*(b[:2] - a[:2])) / step))
+        for i in range(1, n + 1):
+            p = a + (b - a) * (i / n)
+            p[2] = a[2] + math.remainder(b[2] - a[2], 2 * math.pi) * (i / n)
+            out.append(p)
+    return np.array(out)
+
+
+def test_no_transit_crosses_an_obstacle_or_an_open_trench(cable):
+    """Checked on the transits interpolated every 5 mm, not just their vertices, on the terrain of their time."""
+    result, _, js, terrain = cable
+    site = js["problem"]
+    trench_depth = site["routes"]["trench_depth"]
+    x, y = terrain["x"], terrain["y"]
+    h = float(np.diff(x)[0])
+    maps = [terrain["z0"]] + [z for _, z in result.snapshots]
+    n_work, checked = 0, 0
+    for p in js["passes"]:
+        if p["kind"] in ("dig", "backfill"):
+            n_work += 1
+            continue
+        if p["kind"] != "transit":
+            continue
+        open_trench = HeightMap(float(x[0]), float(y[0]), h, (maps[n_work] < terrain["z0"] - trench_depth) * 1.0)
+        poses = densify(np.asarray(p["path"]))
+        pts = np.vstack([footprint_points(pose) for pose in poses])
+        for cx, cy, r in site["circles"]:
+            assert np.min(np.hypot(pts[:, 0] - cx, pts[:, 1] - cy)) > r
+        for poly in site["polygons"]:
+            assert not MplPath(np.asarray(poly)).contains_points(pts).any()
+        # each wheel's rectangle (2 r along the heading, b across) on the open-trench mask of that time
+        u, v = np.meshgrid(np.linspace(-ROVER.wheel.radius, ROVER.wheel.radius, 5),
+                           np.linspace(-ROVER.wheel.width / 2, ROVER.wheel.width / 2, 5))
+        u, v = u.ravel(), v.ravel()
+        c, s_ = np.cos(poses[:, 2])[:, None], np.sin(poses[:, 2])[:, None]
+        for pos, w in wheel_poses(ROVER, poses).items():
+            wx, wy = w[:, :1] + u * c - v * s_, w[:, 1:] + u * s_ + v * c
+            assert evaluate_height(open_trench, wx.ravel(), wy.ravel()).max() == 0.0, pos
+        checked += len(poses)
+    assert checked > 100
+
+
+def short_task(tmp_path, **changes) -> Path:
+    """A 0.5 m cable burial on a coarse grid: quick to plan (one or two passes)."""
+    spec = {"task": "cable_burial", "soil": "toyoura", "rover": "k10-mini", "trenching_wheel": "rear-right",
+            "site": {"x_range": [-1.0, 1.7], "y_range": [-0.6, 0.8], "spacing": 0.02},
+            "start": {"x": -0.7, "y": 0.4, "heading_deg": 0},
+            "passes": {"station_spacing": 0.1},
+            "cable": {"route": [[0.0, 0.0], [0.5, 0.0]], "diameter": 0.01, "cover": 0.015},
+            "limits": {"dig_passes": 1, "backfill_passes": 1}, "routes": {"runs": 1, "time_limit": 2.0}}
+    for k, v in changes.items():
+        spec[k] = v if not isinstance(v, dict) else {**spec.get(k, {}), **v}
+    p = tmp_path / "task.yaml"
+    p.write_text(yaml.safe_dump(spec))
+    return p
+
+
+def test_a_route_through_an_obstacle_is_infeasible_and_named(tmp_path):
+    spec = short_task(tmp_path, site={"circles": [[0.25, 0.0, 0.05]]})
+    res = run_cli("solve", spec, "--out", tmp_path / "out")
+    assert res.returncode == 1, res.stderr
+    js = json.loads((tmp_path / "out" / "result.json").read_text())
+    assert js["status"] == "infeasible"
+    assert "obstacle circle 0" in js["message"] and "forward" in js["message"] and "reverse" in js["message"]
+    assert "infeasible" in res.stdout and "\n" not in res.stdout.strip().splitlines()[0]
+
+
+def test_a_depth_out_of_reach_within_the_pass_limit_is_infeasible_and_the_same_seed_repeats_it(tmp_path):
+    task = load_task(short_task(tmp_path))
+    a, b = plan_task(task), plan_task(task)
+    assert a.status == "infeasible"
+    assert "short of the required 28.0 mm" in a.message and "limits.dig_passes" in a.message
+    da, db = a.to_dict(), b.to_dict()
+    for d in (da, db):  # wall-clock times differ, the plan must not
+        d.pop("totals")
+        for p in d["passes"]:
+            p.pop("timing")
+            p["message"] = p["message"].split(" (best of")[0]
+    assert da == db
+    assert np.array_equal(a.z, b.z)
+    assert [p["kind"] for p in da["passes"]] == ["transit", "dig"]
+
+
+def test_the_shipped_ramp_reaches_its_target(tmp_path):
+    result, _ = solve_task_file(PROBLEMS / "ramp.yaml", tmp_path, plots=False)
+    assert result.success, result.message
+    r = result.problem["ramp"]
+    X, Y = np.meshgrid(result.x, result.y, indexing="ij")
+    inside = MplPath(np.asarray(r["footprint"])).contains_points(np.column_stack([X.ravel(), Y.ravel()]))
+    a0, a1 = np.asarray(r["axis"], float)
+    u = (a1 - a0) / np.linalg.norm(a1 - a0)
+    s = ((X.ravel() - a0[0]) * u[0] + (Y.ravel() - a0[1]) * u[1])[inside]
+    target = np.minimum(r["slope"] * (s - s.min()), r["target_height"])
+    err = (result.z - result.z0).ravel()[inside] - target
+    assert math.sqrt(np.mean(err ** 2)) <= r["tolerance"]
+    assert np.mean((result.z - result.z0).ravel()[inside]) > 0.5 * r["target_height"]  # soil was piled there
+
+
+@pytest.mark.parametrize("change, expected", [
+    ({"cable": {"cover": -0.01}}, "cable.cover = -0.01: allowed (0, 0.5] m"),
+    ({"cable": {"diameter": 0.01, "colour": "red"}}, "cable.colour = 'red': unknown key; allowed: route, diameter"),
+    ({"site": {"spacing": 0.5}}, "site.spacing = 0.5: allowed [0.002, 0.05] m"),
+    ({"task": "trench"}, "task = 'trench': allowed cable_burial, ramp"),
+    ({"cable": {"route": [[0, 0]]}}, "cable.route = [[0, 0]]: need at least 2 points"),
+    ({"routes": {"planner": "SST"}}, "routes.planner = 'SST': allowed RRT, EST or KPIECE1"),
+    ({"cable": {"trench_width": 0.005}}, "cable.trench_width = 0.005: allowed (cable.diameter, 1] m"),
+])
+def test_bad_task_specs_are_one_line_errors_naming_the_field(tmp_path, change, expected):
+    spec = short_task(tmp_path, **change)
+    with pytest.raises(SpecError) as err:
+        load_task(spec)
+    assert expected in str(err.value) and "\n" not in str(err.value)
+    res = run_cli("solve", spec, "--out", tmp_path / "out")
+    assert res.returncode == 2 and res.stderr.startswith("error: ") and expected in res.stderr
+    assert not (tmp_path / "out" / "result.json").exists()
