@@ -6,7 +6,13 @@ Sections (``--only`` picks some; each is one function in :data:`SECTIONS` return
 * ``length``: a straight transit of 1, 2, 4, 8 m on an open level site;
 * ``obstacles``: a 2 m transit past 0, 1, 2, 4, 8 circular obstacles;
 * ``planners``: RRT (the baseline), EST and KPIECE1 on the same two scenes (2 m past
-  two obstacles; across an open trench with its cable corridor), as ratios to RRT.
+  two obstacles; across an open trench with its cable corridor), as ratios to RRT;
+* ``tasks``: each shipped task (problems/cable-burial.yaml, problems/ramp.yaml) planned end to
+  end (:func:`planner.tasks.plan_task`), and where its time goes: OMPL transits (whole
+  ``plan_route`` calls), the working passes' schedule NLPs (``planner.schedule.solve``, with the
+  exact verification) and the terrain updates (``dynamics.multipass.working_pass``: carving and
+  relaxation); the rest is leads, measurements and bookkeeping;
+* ``task-length``: the shipped cable burial's settings on a straight route of 1, 2, 4, 8 m.
 
 Every measurement is a full :func:`planner.routes.plan_route` call (tables,
 masks, OMPL search, shortcuts, verification) on the K10 mini rover on Toyoura
@@ -28,13 +34,16 @@ import statistics
 import sys
 import time
 from dataclasses import asdict, dataclass, field
+from pathlib import Path
 
 import numpy as np
 
-from dynamics import presets
-from dynamics.terrain import HeightMap
-from planner.io import atomic_write_json
-from planner.routes import KeepOut, Site, plan_route
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # this checkout's packages, not an installed copy
+
+from dynamics import presets  # noqa: E402
+from dynamics.terrain import HeightMap  # noqa: E402
+from planner.io import atomic_write_json  # noqa: E402
+from planner.routes import KeepOut, Site, plan_route  # noqa: E402
 
 ROVER = presets.rover("k10-mini")
 SOIL = presets.soil("toyoura")
@@ -141,8 +150,55 @@ def bench_planners(args) -> Table:
     return table
 
 
-#: name -> function(args) -> Table; add a section here (e.g. task-level timings).
-SECTIONS = {"length": bench_length, "obstacles": bench_obstacles, "planners": bench_planners}
+def _task_row(task) -> list:
+    from planner.tasks import plan_task
+
+    t0, c0 = time.perf_counter(), time.process_time()
+    result = plan_task(task)
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+    part = result.totals.get("planning_time", {})
+    ompl, nlp, terrain = (part.get(k, math.nan) for k in ("ompl", "nlp", "terrain"))
+    return [result.status, result.totals.get("passes", 0), result.totals.get("transits", 0), wall, cpu, ompl, nlp,
+            terrain, wall - ompl - nlp - terrain]
+
+
+_TASK_COLUMNS = ["status", "passes", "transits", "wall [s]", "CPU [s]", "OMPL [s]", "NLPs [s]", "terrain [s]",
+                 "rest [s]"]
+
+
+def bench_tasks(args) -> Table:
+    from planner.tasks import load_task
+
+    table = Table("Task planning time by part (one plan per shipped task)", ["task"] + _TASK_COLUMNS,
+                  notes="OMPL: whole plan_route calls; NLPs: planner.schedule.solve per working pass (starts, "
+                        "IPOPT, exact verification); terrain: dynamics.multipass.working_pass (carve + relax).")
+    root = Path(__file__).resolve().parents[1] / "problems"
+    for name in (["cable-burial"] if args.quick else ["cable-burial", "ramp"]):
+        table.rows.append([name] + _task_row(load_task(root / f"{name}.yaml")))
+    return table
+
+
+def bench_task_length(args) -> Table:
+    from dataclasses import replace
+
+    from planner.tasks import load_task
+
+    base = load_task(Path(__file__).resolve().parents[1] / "problems" / "cable-burial.yaml")
+    table = Table("Cable burial planning time against route length (straight route, shipped settings)",
+                  ["route [m]"] + _TASK_COLUMNS + ["wall / wall(1 m)"])
+    first = None
+    for length in ([1.0, 2.0] if args.quick else [1.0, 2.0, 4.0, 8.0]):
+        task = replace(base, x_range=(-1.2, length + 1.3), y_range=(-0.7, 0.9), circles=(), polygons=(),
+                       start=(-0.95, 0.65, 0.0), cable=replace(base.cable, route=((0.0, 0.0), (length, 0.0))))
+        row = _task_row(task)
+        first = first or row[3]
+        table.rows.append([length] + row + [row[3] / first])
+    return table
+
+
+#: name -> function(args) -> Table; add a section here.
+SECTIONS = {"length": bench_length, "obstacles": bench_obstacles, "planners": bench_planners,
+            "tasks": bench_tasks, "task-length": bench_task_length}
 
 
 def main(argv=None) -> int:

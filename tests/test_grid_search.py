@@ -26,7 +26,7 @@ X3 = (0.0, 0.01, 0.02)
 def ramp_problem() -> Problem:
     """Three stations of a ramp with rate limits that bind on a coarse grid, and a real smoothness weight."""
     return Problem(name="g", soil=presets.soil("toyoura"), rover=ROVER, trenching_wheel="rear-left", stations=X3,
-                   speed=0.03, target=targets.ramp_target(Y, X3, depth_start=0.004, depth_end=0.012, width=0.06),
+                   speed=0.03, target=targets.depth_ramp_target(Y, X3, depth_start=0.004, depth_end=0.012, width=0.06),
                    constraints=Constraints(traction_margin=0.5, slip_angle_t=Interval(0.0, 60 * DEG),
                                            rate_slip_ratio_t=1.5, rate_slip_angle_t=60 * DEG, rate_slip_ratio_d=3.0),
                    weights=Weights(smoothness=0.05, energy=1e-3))

@@ -32,7 +32,8 @@ def run(args: argparse.Namespace) -> int:
     from planner.tasks import is_task_file, solve_task_file
 
     if is_task_file(args.spec):  # task: cable_burial | ramp (multi-pass, planner.tasks)
-        task_result, paths = solve_task_file(args.spec, args.out, plots=not args.no_plots)
+        task_result, paths = solve_task_file(args.spec, args.out, plots=not args.no_plots,
+                                             trench_model=args.trench_model)
         print(task_result.summary_line())
         print(f"wrote {', '.join(str(p) for p in paths.values())}")
         return 0 if task_result.success else 1

@@ -81,16 +81,22 @@ def load_task(path: str | Path) -> Task:
     return spec.to_task()
 
 
-def solve_task_file(spec_path: str | Path, out_dir: str | Path, *, plots: bool = True) -> tuple[TaskResult, dict]:
+def solve_task_file(spec_path: str | Path, out_dir: str | Path, *, plots: bool = True,
+                    trench_model: str | None = None) -> tuple[TaskResult, dict]:
     """Load a task spec, carry it out, write terrain.npz, (``plots``) the PNGs and result.json into ``out_dir``.
 
     The library call behind ``trenchplan solve`` for ``task:`` specs; an output folder that
-    cannot be written and an invalid spec fail before any work.
+    cannot be written and an invalid spec fail before any work. ``trench_model`` overrides
+    the spec's reading of the trench model.
     """
+    from dataclasses import replace
+
     from planner.io import check_output_dir
 
     check_output_dir(out_dir)
     task = load_task(spec_path)
+    if trench_model is not None:
+        task = replace(task, trench_model=trench_model)
     result = plan_task(task)
     return result, write_task_result(result, out_dir, plots=plots)
 
