@@ -233,7 +233,7 @@ LOAD_MODE = TINY.replace("sinkage: {mode: fixed, value: 0.015}\n", "")
     (LOAD_MODE.replace("depth: 0.012", "depth: 0.5"), "target.depth = 0.5", "0.048 m (the wheel radius"),
     (LOAD_MODE.replace("depth: 0.012", "depth: 0.06"), "target.depth = 0.06", "0.048 m (the wheel radius"),
     (TINY.replace("depth: 0.012", "depth: 0.02"), "target.depth = 0.02", "0.015 m (sinkage.value"),
-    (LOAD_MODE.replace("kind: depth-width, depth: 0.012", "kind: ramp, depth_start: 0.01, depth_end: 0.05"),
+    (LOAD_MODE.replace("kind: depth-width, depth: 0.012", "kind: depth-ramp, depth_start: 0.01, depth_end: 0.05"),
      "target.depth_end = 0.05", "0.048 m"),
     (LOAD_MODE.replace("kind: depth-width, depth: 0.012, width: 0.06, bottom_width: 0.02",
                        "kind: polyline, points: [[-0.03, 0], [0, -0.07], [0.03, 0]]"),

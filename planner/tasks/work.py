@@ -308,7 +308,9 @@ class TaskRun:
         result = solve(problem)
         nlp_time = time.perf_counter() - t0
         self.timing["nlp"] += nlp_time
-        if not result.success:
+        # A verified schedule is what a pass needs: whether it reaches the pass's own target is judged
+        # on the map by the task (a dig pass asked for more than one pass can dig still deepens).
+        if result.status not in ("success", "target-not-reached"):
             raise TaskFailed("infeasible" if result.status == "infeasible" else result.status,
                              f"{label}: the schedule solver says {result.status}: {result.message}")
         s_t, s_d = result.column("s_t"), result.column("s_d")
