@@ -200,6 +200,7 @@ def test_the_shipped_ramp_reaches_its_target(tmp_path):
     ({"cable": {"route": [[0, 0]]}}, "cable.route = [[0, 0]]: need at least 2 points"),
     ({"routes": {"planner": "SST"}}, "routes.planner = 'SST': allowed RRT, EST or KPIECE1"),
     ({"cable": {"trench_width": 0.005}}, "cable.trench_width = 0.005: allowed (cable.diameter, 1] m"),
+    ({"cable": {"route": [[0, 0], [2.5, 0]]}}, "cable.route[1] = [2.5, 0]: allowed inside the site"),
 ])
 def test_bad_task_specs_are_one_line_errors_naming_the_field(tmp_path, change, expected):
     spec = short_task(tmp_path, **change)

@@ -200,6 +200,15 @@ class _TaskBase(_Model):
             constraints=self.constraints.build(rover), weights=self.objective.build(), solver=self.solver.build())
 
 
+def _inside_site(spec: "_TaskBase", points, path: str) -> None:
+    """A SpecError naming ``path[i]`` for the first point outside the site rectangle."""
+    (xl, xh), (yl, yh) = spec.site.x_range, spec.site.y_range
+    for i, (x, y) in enumerate(points):
+        if not (xl <= x <= xh and yl <= y <= yh):
+            raise SpecError(f"{spec._source}: {path}[{i}] = [{x:g}, {y:g}]: allowed inside the site "
+                            f"x [{xl:g}, {xh:g}] m, y [{yl:g}, {yh:g}] m", f"{path}[{i}]")
+
+
 class CableBurialSpec(_TaskBase):
     """``task: cable_burial``: dig along the route, lay the cable, backfill it under the cover."""
 
@@ -208,6 +217,7 @@ class CableBurialSpec(_TaskBase):
     limits: CableLimits = CableLimits()
 
     def to_task(self) -> "Task":
+        _inside_site(self, self.cable.route, "cable.route")
         c, common = self.cable, self._common()
         width = c.trench_width if c.trench_width is not None else c.diameter + 0.04
         if not width > c.diameter:
@@ -229,6 +239,7 @@ class RampSpec(_TaskBase):
     limits: RampLimits = RampLimits()
 
     def to_task(self) -> "Task":
+        _inside_site(self, self.ramp.footprint, "ramp.footprint")
         r = self.ramp
         axis = r.axis if r.axis is not None else (r.footprint[0], r.footprint[1])
         ramp = RampTask(footprint=tuple(map(tuple, r.footprint)), axis=tuple(map(tuple, axis)),
