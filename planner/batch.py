@@ -251,9 +251,18 @@ def solve_spec(job: Job, *, plots: bool = False, warm_start: bool = False) -> di
     """The worker's one entry for a spec; returns the problem's record.
 
     A spec goes to :func:`planner.output.solve_spec_file` with :func:`cached_solve`,
-    the call ``trenchplan solve`` makes for it.
+    the call ``trenchplan solve`` makes for it; a ``task:`` spec to
+    :func:`planner.tasks.solve_task_file` (its record has the status, message and
+    wall time; the per-station numbers are those of single-pass problems).
     """
     from planner.output import solve_spec_file
+    from planner.tasks import is_task_file, solve_task_file
+
+    if is_task_file(job.spec):
+        task_result, _paths = solve_task_file(job.spec, job.out, plots=plots)
+        rec = failure_record(job, task_result.status, task_result.message)
+        rec["solve_time_s"] = sum(task_result.totals.get("planning_time", {}).values())
+        return rec
 
     result, _paths = solve_spec_file(
         job.spec, job.out, plots=plots,

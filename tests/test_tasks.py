@@ -161,6 +161,16 @@ def test_a_route_through_an_obstacle_is_infeasible_and_named(tmp_path):
     assert "infeasible" in res.stdout and "\n" not in res.stdout.strip().splitlines()[0]
 
 
+def test_a_task_spec_in_a_batch_is_carried_out_by_the_task_planner(tmp_path):
+    from planner.batch import run_batch
+
+    spec = short_task(tmp_path, site={"circles": [[0.25, 0.0, 0.05]]})  # infeasible before any search
+    report = run_batch([spec], tmp_path / "batch", workers=1, progress=False, summary_plots=False)
+    (rec,) = report.records
+    assert rec["status"] == "infeasible" and "obstacle circle 0" in rec["message"]
+    assert json.loads((tmp_path / "batch" / "task" / "result.json").read_text())["task"] == "cable_burial"
+
+
 def test_a_depth_out_of_reach_within_the_pass_limit_is_infeasible_and_the_same_seed_repeats_it(tmp_path):
     task = load_task(short_task(tmp_path))
     a, b = plan_task(task), plan_task(task)
