@@ -8,11 +8,12 @@ row, written last: it marks the problem done. A sweep point's expanded spec is
 kept as ``DIR/<name>/spec.yaml``. At the end: ``DIR/summary.csv`` and the summary
 PNGs (:mod:`planner.batch_plots`).
 
-Each problem is one call of :func:`solve_job` in a worker, which hands the spec
-to one function (:func:`solve_spec`): :func:`planner.output.solve_spec_file`,
-the call ``trenchplan solve`` makes, with a ``solve`` that keeps one built
-:class:`planner.schedule.ScheduleSolver` per structure key in the worker
-process (:func:`cached_solve`). Only plain
+Each problem is one call of :func:`solve_job` in a worker, which dispatches on
+the spec's kind in one place (:func:`solve_spec`), to the calls ``trenchplan
+solve`` makes: a multi-pass ``task:`` spec to :func:`planner.tasks.solve_task_file`,
+any other to :func:`planner.output.solve_spec_file` with a ``solve`` that keeps
+one built :class:`planner.schedule.ScheduleSolver` per structure key in the
+worker process (:func:`cached_solve`). Only plain
 strings cross the process boundary (the spec's path and the output folder), so
 the pool is safe under ``spawn``: every worker builds its own CasADi objects.
 The problems are dealt to one lane per worker by structure (:class:`Lanes`), so
@@ -70,7 +71,7 @@ SUMMARY_CSV = "summary.csv"
 #: Built solvers kept per worker thread (least recently used dropped first).
 MAX_CACHED_SOLVERS = 32
 #: Statuses of a problem that gave no answer (a rerun tries it again); every other status (a solve's
-#: planner.result.STATUSES) is an answer, and a rerun skips it.
+#: planner.result.STATUSES, a task's) is an answer, and a rerun skips it.
 UNFINISHED = ("error", "timeout")
 #: Summary columns before the sweep's grid values (units in the names).
 COLUMNS = ("name", "status", "objective", "depth_error_mm", "min_traction_margin_N", "iterations",

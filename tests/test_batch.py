@@ -255,3 +255,33 @@ def test_cli_batch_exit_codes(tmp_path, capsys, monkeypatch):
     assert main(["batch", str(spec), "--out", str(tmp_path / "d"), "--dask-local"]) == 2
     err = capsys.readouterr().err
     assert "need dask[distributed]" in err and err.count("\n") == 1
+
+
+#: A 0.5 m cable burial on a coarse grid (as tests/test_tasks.py): planned in seconds, out of reach in one pass.
+TASK = """\
+task: cable_burial
+soil: toyoura
+rover: k10-mini
+trenching_wheel: rear-right
+site: {x_range: [-1.0, 1.7], y_range: [-0.6, 0.8], spacing: 0.02}
+start: {x: -0.7, y: 0.4, heading_deg: 0}
+passes: {station_spacing: 0.1}
+cable: {route: [[0.0, 0.0], [0.5, 0.0]], diameter: 0.01, cover: 0.015}
+limits: {dig_passes: 1, backfill_passes: 1}
+routes: {runs: 1, time_limit: 2.0}
+"""
+
+
+def test_a_task_beside_single_pass_specs_and_its_rerun(tmp_path):
+    task = _write(tmp_path, "cable.yaml", TASK)
+    spec = _write(tmp_path, "base.yaml", BASE)
+    out = tmp_path / "out"
+    report = run_batch([task, spec], out, workers=2, progress=False, summary_plots=False)
+    by = {r["name"]: r for r in report.records}
+    written = json.loads((out / "cable" / "result.json").read_text())
+    assert written["task"] == "cable_burial"  # planner.tasks carried it out, not the single-pass solver
+    assert by["cable"]["status"] == written["status"] and by["cable"]["message"] == written["message"]
+    assert (out / "cable" / "terrain.npz").is_file()
+    assert by["base"]["status"] == "success"
+    again = run_batch([task, spec], out, workers=1, progress=False, summary_plots=False)
+    assert again.skipped == 2  # a task's answer (here: out of reach in one pass) is not redone
