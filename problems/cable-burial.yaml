@@ -23,4 +23,4 @@ cable:
   depth_margin: 0.0
 limits: {dig_passes: 6, backfill_passes: 6}
 constraints: {traction_margin: 0.1}
-routes: {time_limit: 10.0}
+routes: {max_checks: 300000}

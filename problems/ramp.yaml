@@ -19,4 +19,4 @@ ramp:
   tolerance: 0.0055
 limits: {passes: 8}
 constraints: {traction_margin: 0.1}
-routes: {time_limit: 10.0}
+routes: {max_checks: 300000}

@@ -96,7 +96,10 @@ class RoutesSpec(_Model):
 
     planner: Literal["RRT", "EST", "KPIECE1"] = "RRT"
     runs: _ranged_int(1, 50) = 2
-    time_limit: _ranged(0.0, 120.0, lo_open=True, unit="s") = 2.0
+    time_limit: _ranged(0.0, 600.0, lo_open=True, unit="s") = 60.0
+    # The budget that makes a seeded plan repeat: a run stops after this many validity checks however
+    # loaded the machine is; time_limit is only a safety net behind it.
+    max_checks: _ranged_int(1000, 10**8) = 300_000
     max_speed: _ranged(0.0, 2.0, lo_open=True, unit="m/s") = 0.1
     max_curvature: _ranged(0.0, 100.0, lo_open=True, unit="1/m") = 5.0
     trench_depth: _ranged(0.0, 1.0, lo_open=True, unit="m") = 0.015
@@ -192,7 +195,8 @@ class _TaskBase(_Model):
             circles=tuple(tuple(c) for c in s.circles), polygons=tuple(tuple(map(tuple, p)) for p in s.polygons),
             start=(self.start.x, self.start.y, self.start.heading_deg * DEG),
             speed=self.passes.speed, station_spacing=self.passes.station_spacing,
-            routes=RouteOptions(planner=r.planner, runs=r.runs, time_limit=r.time_limit, max_speed=r.max_speed,
+            routes=RouteOptions(planner=r.planner, runs=r.runs, time_limit=r.time_limit, max_checks=r.max_checks,
+                                max_speed=r.max_speed,
                                 max_curvature=r.max_curvature, trench_depth=r.trench_depth,
                                 pile_height=r.pile_height, goal_tolerance=r.goal_tolerance,
                                 goal_tolerance_yaw=r.goal_tolerance_deg * DEG, traction_margin=r.traction_margin,
@@ -258,7 +262,8 @@ class RouteOptions:
 
     planner: str = "RRT"
     runs: int = 2
-    time_limit: float = 2.0
+    time_limit: float = 60.0
+    max_checks: int = 300_000
     max_speed: float = 0.1
     max_curvature: float = 5.0
     trench_depth: float = 0.015

@@ -252,7 +252,7 @@ class TaskRun:
             return PassRecord("transit", np.array([self.pose]), "already there")
         plan = plan_route(self.site, self.keepout(), t.rover, t.soil, self.pose, goal,
                           goal_tolerance=(r.goal_tolerance, r.goal_tolerance_yaw), trenching_wheel=None,
-                          seed=t.seed + len(self.records), runs=r.runs, time_limit=r.time_limit,
+                          seed=t.seed + len(self.records), runs=r.runs, time_limit=r.time_limit, max_checks=r.max_checks,
                           planner=r.planner, traction_margin=r.traction_margin, max_speed=r.max_speed,
                           max_curvature=r.max_curvature)
         self.timing["ompl"] += plan.planning_time
