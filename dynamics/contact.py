@@ -66,7 +66,7 @@ class Contact:
 
 
 def shear_radius(wheel: Wheel) -> float:
-    """R = r + h_g [m]: grouser tips shear the soil (notes, "With grousers")."""
+    """R = r + h_g [m]: grouser tips shear the soil (docs/references.md, "With grousers")."""
     return wheel.radius + wheel.grouser_height
 
 

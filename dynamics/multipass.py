@@ -59,7 +59,7 @@ from .terrain import HeightMap, project_to_path
 from .trench import DEFAULT_TRENCH_MODEL, evaluate_trench
 from .wheel import evaluate_wheel
 
-#: Relaxation factor of the Jacobi sweep (notes: ~0.5 avoids oscillation and order effects).
+#: Relaxation factor of the Jacobi sweep (docs/references.md: ~0.5 avoids oscillation and order effects).
 RELAXATION_FACTOR = 0.5
 
 #: A slope is stable if its drop over a neighbour distance L exceeds L tan(phi) by at most
@@ -317,7 +317,7 @@ def relax_slopes(height_map: HeightMap, friction_angle: float, *, band: np.ndarr
     compaction, no time: the pile slides at once).
 
     ``band`` (bool, the map's shape) limits the sweep to cells near the last pass
-    (notes: "limit the sweep to a band"); where soil still wants to flow across
+    (docs/references.md: "limit the sweep to a band"); where soil still wants to flow across
     the band's edge the band grows and the sweep goes on, so the result is stable
     everywhere the pass disturbed. The sweep runs on the band's bounding box.
     """

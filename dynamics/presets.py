@@ -53,7 +53,7 @@ Wheels
 ------
 ``k10-mini``
     Seed paper Table I: r 48 mm, b 50 mm, h_g 5 mm, zeta 0.1; mu = 0.1
-    (the notes' grouser blend; zeta already includes mu).
+    (the grouser blend of docs/references.md; zeta already includes mu).
 ``k10-testbed``
     The seed paper's authors' testbed wheel (header of
     ``data/wheel_testbed_trials.csv`` and shared notes): r 58 mm to the rim,

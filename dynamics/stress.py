@@ -13,7 +13,7 @@ Conventions (decided for the package, stated once here)
 -------------------------------------------------------
 * Grousers: the shear acts at the shear radius R = r + h_g (the grouser
   tips), so the shear displacement, the shear force element ``tau R b dtheta``
-  and the torque arm use R. The normal stress is the notes' blend
+  and the torque arm use R. The normal stress is the blend of docs/references.md
   ``sigma = mu sigma_R + (1 - mu) sigma_r``, where ``sigma_rho`` is the
   Wong-Reece stress ``k rho^n (cos theta - cos theta_1)^n`` written with the
   radius rho of the surface in contact (grouser tips, a fraction mu =

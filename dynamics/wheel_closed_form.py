@@ -6,7 +6,7 @@ ref. [20], Sec. II-A): every distribution of :mod:`dynamics.stress` (sigma,
 tau_x, tau_y and the side-wall term) is replaced on the rear region
 [theta_2, theta_m] and on the front region [theta_m, theta_1] by a quadratic,
 and its products with 1, cos(theta) and sin(theta) are integrated exactly
-(the antiderivatives of the notes, "For quadratic stress p = A + B theta +
+(the antiderivatives in docs/references.md, "For quadratic stress p = A + B theta +
 C theta^2 ...").
 
 Choice of fit (where Jia et al. tabulate fitted coefficients): each quadratic

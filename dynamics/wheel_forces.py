@@ -11,7 +11,7 @@ force equations exist once:
     Fy = R b int tau_y dtheta + sign(beta) int R_b (r - h cos(theta)) dtheta
     T  = R^2 b int tau_x dtheta
 
-(Wong & Reece 1967; Ishigami et al. 2007 for Fy; notes "Forces on one
+(Wong & Reece 1967; Ishigami et al. 2007 for Fy; docs/references.md "Forces on one
 wheel"), with r the rim radius, R = r + h_g the shear radius (see
 :mod:`dynamics.stress`). Sign conventions:
 

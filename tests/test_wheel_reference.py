@@ -1,4 +1,4 @@
-"""The reference model: quadrature convergence, sinkage root, and the notes' physics check."""
+"""The reference model: quadrature convergence, sinkage root, and the physics check of docs/references.md."""
 
 from __future__ import annotations
 
@@ -34,7 +34,7 @@ def test_quadrature_is_converged(name):
 
 
 def test_notes_physics_check():
-    """Notes: icra2019 + k10-mini under 10 N: negative drawbar pull at every slip ratio,
+    """docs/references.md: icra2019 + k10-mini under 10 N: negative drawbar pull at every slip ratio,
     about -2.9 N at s = 0 and -1.2 N at s = 0.8, sinkage near 9.7 mm.
 
     This implementation (shear force element at the shear radius r + h_g) gives
