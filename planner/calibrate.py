@@ -337,6 +337,41 @@ def _valid_start(base: Soil, names, u0: np.ndarray, name: str, source: str) -> t
     raise CalibrationInputError("base soil: no valid start found for the exponent coefficients")
 
 
+#: Exponent terms that :func:`within_exponent_limit` lowers, in this order: the package's slip-angle
+#: term, the slip terms, then n0.
+_EXPONENT_TERMS = ("exponent_lateral", "exponent_driving", "exponent_braking", "sinkage_exponent")
+
+
+def within_exponent_limit(base: Soil, values: dict) -> tuple[dict, float]:
+    """(values, excess): fitted exponent coefficients pulled back onto n0 + max(n1, n2) + n3 <= MAX_EXPONENT.
+
+    IPOPT meets the NLP's constraint only to its tolerance, and a solution a
+    hair past it (2.803-2.811 seen against 2.8) would be refused by
+    :class:`Soil` and abort the whole fit. The excess (returned, 0 if none) is
+    taken off the fitted terms that carry the largest exponent, in the order of
+    :data:`_EXPONENT_TERMS`, each kept within its range.
+    """
+    v = dict(values)
+    get = lambda k: v.get(k, getattr(base, k))  # noqa: E731
+    top = lambda: (get("sinkage_exponent") + max(get("exponent_driving"), get("exponent_braking"), 0.0)  # noqa: E731
+                   + max(get("exponent_lateral"), 0.0))
+    excess = top() - MAX_EXPONENT
+    if excess <= -1e-9:
+        return v, 0.0
+    for k in _EXPONENT_TERMS:
+        if k not in v:
+            continue
+        if k in ("exponent_driving", "exponent_braking"):
+            other = "exponent_braking" if k == "exponent_driving" else "exponent_driving"
+            if get(k) < get(other):
+                continue  # the other slip term carries the largest exponent
+        over = top() - (MAX_EXPONENT - 1e-9)
+        if over <= 0:
+            break
+        v[k] = max(get(k) - over, FIT_RANGES[k].lo)
+    return v, max(excess, 0.0)
+
+
 def fit(trials: Trials, wheel: Wheel, base: Soil, names, *, settings: FitSettings = FitSettings(),
         name: str = "calibrated", source: str = "") -> FitResult:
     """Weighted least-squares fit of ``names`` (Soil fields) to ``trials``; best start on the exact model."""
@@ -350,12 +385,13 @@ def fit(trials: Trials, wheel: Wheel, base: Soil, names, *, settings: FitSetting
         x0 = np.concatenate([u0, np.log(np.clip(z0, 2e-4, 0.95 * wheel.diameter))])
         sol = solver(x0=x0, lbx=lbx, ubx=ubx, lbg=-np.inf, ubg=MAX_EXPONENT - 1e-6)
         uf = np.clip(np.asarray(sol["x"]).ravel()[: len(names)], 0, 1)
-        values = {n: FIT_RANGES[n].from_unit(float(uf[i])) for i, n in enumerate(names)}
+        values, excess = within_exponent_limit(
+            base, {n: FIT_RANGES[n].from_unit(float(uf[i])) for i, n in enumerate(names)})
         soil = soil_from_values(base, values, name, source)
         j, pred = objective_exact(soil, wheel, trials, settings)
         rec = {"start": {n: float(v) for n, v in zip(names, u0)}, "values": values,
                "nlp_objective": float(sol["f"]), "exact_objective": j,
-               "status": solver.stats()["return_status"]}
+               "status": solver.stats()["return_status"], "exponent_excess": excess}
         records.append(rec)
         if best is None or j < best[0]:
             best = (j, soil, pred)

@@ -11,7 +11,7 @@ import pytest
 from dynamics.params import DEG
 from dynamics.presets import soil, wheel
 from planner.calibrate import (FIT_RANGES, CalibrationInputError, FitSettings, Trials, fit, load_trials,
-                               lowest_sinkage, predict, rms_rows)
+                               lowest_sinkage, predict, rms_rows, within_exponent_limit)
 from planner.cli import main
 from planner.soil_file import SoilFileError, load_soil_file, soil_from_argument, write_soil_file
 
@@ -82,6 +82,29 @@ def test_fit_recovers_the_parameters_that_made_the_trials():
     before, after = rms_rows(t, predict(base, WHEEL, t))[-1], rms_rows(t, res.prediction)[-1]
     assert after["Fx"] < 0.1 * before["Fx"] and after["Fy"] < 0.1 * before["Fy"]
     assert all(FIT_RANGES[n].lo <= getattr(res.soil, n) <= FIT_RANGES[n].hi for n in res.names)
+
+
+def test_a_solution_past_the_exponent_limit_is_pulled_back_onto_it():
+    """IPOPT's constraint tolerance let 2.811 > 2.8 through, which Soil refused (the whole fit aborted)."""
+    from dynamics.params import MAX_EXPONENT
+
+    base = soil("testbed-sand")
+    inside = {"sinkage_exponent": 1.5, "exponent_braking": 0.3, "exponent_lateral": 0.9}
+    assert within_exponent_limit(base, inside) == (inside, 0.0)
+    past = {"sinkage_exponent": 1.5, "exponent_driving": 0.2, "exponent_braking": 0.35, "exponent_lateral": 0.961}
+    v, excess = within_exponent_limit(base, past)
+    assert excess == pytest.approx(0.011, abs=1e-9)
+    assert v["exponent_lateral"] == pytest.approx(0.95, abs=1e-8)  # the slip-angle term gives way first
+    assert {k: v[k] for k in ("sinkage_exponent", "exponent_driving", "exponent_braking")} == \
+        {"sinkage_exponent": 1.5, "exponent_driving": 0.2, "exponent_braking": 0.35}
+    fitted = base.replace(**v)  # valid now
+    assert fitted.largest_exponent <= MAX_EXPONENT
+    # without the lateral term fitted, the larger slip term gives way, then n0
+    v, _ = within_exponent_limit(base.replace(exponent_lateral=0.0), {"sinkage_exponent": 2.0, "exponent_braking": 0.9,
+                                                                      "exponent_driving": 0.1})
+    assert v["exponent_braking"] == pytest.approx(0.8, abs=1e-8) and v["exponent_driving"] == 0.1
+    v, _ = within_exponent_limit(base, {"sinkage_exponent": 2.9})  # the base's n2 = 0.74 stays
+    assert v["sinkage_exponent"] == pytest.approx(2.8 - 0.74, abs=1e-8)
 
 
 def test_fit_rejects_unknown_parameter_names():
