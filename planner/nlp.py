@@ -38,6 +38,14 @@ MIN_SINKAGE = 1e-4
 #: that has not converged by then is not worth its cost (100-station lunar ramp: 300 iterations at
 #: sharpness 64 for 0.06 % of objective).
 LEVEL_MAX_ITER = 50
+#: Energy price of the NLP [1/J] when the spec gives none (``weights.energy = 0``): a tie-break. Without
+#: it, and with the traction margin inactive, the driving slip s_d does not enter J (the driving wheels
+#: do not touch the trench): a shift of s_d along the whole trench is a flat direction in which IPOPT
+#: takes tiny regularised steps (100-station depth ramp: 75 iterations of the full run instead of 24).
+#: Among schedules of equal profile the least motor energy is the physical choice (the least driving
+#: slip that carries the margin). The price is small enough that the verified objective, evaluated with
+#: the spec's own weights, moves by noise only (depth ramp: +4e-8 relative; docs/solver.md).
+ENERGY_TIE_BREAK = 1e-7
 
 #: Per-station variables, in the order of a station's column of X (the first n_variables of them):
 #: the schedule u = (s_t, beta_t [rad], s_d), unscaled, then the sinkages [m] / Z_SCALE.
@@ -200,14 +208,18 @@ class NLP:
         self.level = ca.nlpsol("schedule_level", "ipopt", nlp, level)
 
     # -- numbers of one problem ---------------------------------------------
-    def params(self, problem: Problem, sharpness: float | None = None) -> np.ndarray:
-        """The parameter vector of ``problem``, at ``sharpness`` (default ``problem.solver.sharpness``)."""
+    def params(self, problem: Problem, sharpness: float | None = None, tie_break: bool = False) -> np.ndarray:
+        """The parameter vector of ``problem``, at ``sharpness`` (default ``problem.solver.sharpness``).
+
+        ``tie_break``: price energy at ENERGY_TIE_BREAK if the spec does not price it.
+        """
         n = problem.n_stations
         tz, wq = nlp_target(problem)
         w = problem.weights
+        energy = w.energy if w.energy > 0 or not tie_break else ENERGY_TIE_BREAK
         return self.layout.pack(target=tz, w=wq, dt=np.diff(problem.t) if n > 1 else np.ones(1),
                                 dxw=station_weights(problem), speed=problem.speed,
-                                weights=[w.profile, w.smoothness, w.energy],
+                                weights=[w.profile, w.smoothness, energy],
                                 sharpness=problem.solver.sharpness if sharpness is None else sharpness)
 
     def bounds(self, problem: Problem, backoff: dict[str, np.ndarray]):

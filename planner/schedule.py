@@ -66,7 +66,7 @@ class ScheduleSolver:
         pre = precheck(problem)
         if pre:
             return assemble_result(problem, "infeasible", pre, None, None, SolverStats(0, "not-run", 0.0, math.nan, 0))
-        p = self.nlp.params(problem)
+        p = self.nlp.params(problem, tie_break=True)
         bnds = self.nlp.bounds(problem, {})
         s0 = float(problem.solver.sharpness)
         runs = []

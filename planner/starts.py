@@ -138,7 +138,7 @@ def anchor_start(problem: Problem, grid: np.ndarray, ev: dict, station_nlp: NLP,
     lay = station_nlp.layout
     for k in anchors:
         sp = station_problem(problem, k)
-        p, bnds = station_nlp.params(sp), station_nlp.bounds(sp, {})
+        p, bnds = station_nlp.params(sp, tie_break=True), station_nlp.bounds(sp, {})
         seeds = [grid[:, j:j + 1] for j in _top_points(score[k], grid, m if not best else max(m // 2, 1))]
         if best:
             seeds.insert(0, best[-1][1][:, None])
