@@ -162,7 +162,7 @@ def ramp_problems(n: int) -> list[Problem]:
     pr = load_problem(Path(__file__).resolve().parents[1] / "problems" / "depth-ramp.yaml")
     x = tuple(np.linspace(pr.stations[0], pr.stations[-1], n))
     y = np.asarray(pr.target.y)
-    ramp = targets.ramp_target(y, x, depth_start=0.006, depth_end=0.012, width=0.05, bottom_width=0.02,
+    ramp = targets.depth_ramp_target(y, x, depth_start=0.006, depth_end=0.012, width=0.05, bottom_width=0.02,
                                x_start=0.2, x_end=0.8)
     const = targets.depth_width_target(y, x, depth=0.012, width=0.05, bottom_width=0.02)
     return [dataclasses.replace(pr, name="depth-ramp", stations=x, target=ramp),
