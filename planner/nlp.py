@@ -42,9 +42,11 @@ LEVEL_MAX_ITER = 50
 #: it, and with the traction margin inactive, the driving slip s_d does not enter J (the driving wheels
 #: do not touch the trench): a shift of s_d along the whole trench is a flat direction in which IPOPT
 #: takes tiny regularised steps (100-station depth ramp: 75 iterations of the full run instead of 24).
-#: Among schedules of equal profile the least motor energy is the physical choice (the least driving
-#: slip that carries the margin). The price is small enough that the verified objective, evaluated with
-#: the spec's own weights, moves by noise only (depth ramp: +4e-8 relative; docs/solver.md).
+#: Among schedules of equal profile the one of less motor energy is the physical choice, so the price
+#: gives the flat direction that slope; it is far below IPOPT's tol, so it regularises rather than
+#: drives s_d down to the least slip carrying the margin. Small enough that the verified objective,
+#: evaluated with the spec's own weights, moves by noise only (shipped specs <= 3e-8 relative;
+#: docs/solver.md). Used in the first solve only (planner.schedule, planner.starts).
 ENERGY_TIE_BREAK = 1e-7
 
 #: Per-station variables, in the order of a station's column of X (the first n_variables of them):

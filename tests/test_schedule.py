@@ -236,3 +236,20 @@ def test_multistart_reaches_the_low_angle_basin_of_the_testbed():
     assert abs(st.depth - 0.012) < 0.001
     assert st.profile_error < 0.00069
     assert result.solver.exact_objective <= result.solver.grid_exact_objective
+
+
+def test_energy_tie_break_prices_energy_only_where_the_spec_does_not():
+    """The first solve's energy price (planner.nlp.ENERGY_TIE_BREAK) never overrides a spec's own price."""
+    from planner.nlp import ENERGY_TIE_BREAK
+
+    p = base_problem()
+    nlp = ScheduleSolver(p).nlp
+
+    def energy_weight(q, tie_break):
+        return float(nlp.layout.split(nlp.params(q, tie_break=tie_break))["weights"][2])
+
+    assert p.weights.energy == 0.0
+    assert energy_weight(p, False) == 0.0
+    assert energy_weight(p, True) == ENERGY_TIE_BREAK
+    priced = dataclasses.replace(p, weights=Weights(energy=1e-3))
+    assert energy_weight(priced, True) == energy_weight(priced, False) == 1e-3
