@@ -70,6 +70,9 @@ RECORD = "batch.json"
 SUMMARY_CSV = "summary.csv"
 #: Built solvers kept per worker thread (least recently used dropped first).
 MAX_CACHED_SOLVERS = 32
+#: Most worker processes (or LocalCluster workers) a batch starts: far above the cores of any one machine,
+#: low enough that a mistyped --workers cannot set up a million process pools.
+MAX_WORKERS = 256
 #: Statuses of a problem that gave no answer (a rerun tries it again); every other status (a solve's
 #: planner.result.STATUSES, a task's) is an answer, and a rerun skips it.
 UNFINISHED = ("error", "timeout")
@@ -222,6 +225,30 @@ def warm_worker() -> None:
     os.environ["OMP_NUM_THREADS"] = "1"
     import planner.output  # noqa: F401
     import planner.schedule  # noqa: F401
+
+
+def in_pool_worker(fn: Callable, *args):
+    """``fn(*args)`` in a local pool's worker process, which the pool ends by SIGTERM (timeout, interrupt).
+
+    Under the handler SIGTERM raises :class:`planner.interrupts.Interrupted`, so
+    a file being written is removed (:func:`planner.io.atomic_write`) before the
+    process exits with 143; without it the process died at once and left
+    ``.NAME.XXXX.tmp`` files in the problem's folder. Between problems the
+    pool's own handler ends the process as before; SIGINT stays the batch
+    process's to handle.
+    """
+    import signal
+
+    from planner.interrupts import handle_interrupts
+
+    try:
+        with handle_interrupts((signal.SIGTERM,)):
+            return fn(*args)
+    except Interrupted as exc:
+        from pebble.common import process_exit  # the pool's own exit (multiprocessing's clean-up first)
+
+        process_exit(exc.exit_status)
+        raise  # not reached
 
 
 def solve_job(job: Job, plots: bool = False, warm_start: bool = False) -> dict:
@@ -388,7 +415,7 @@ def run_local(jobs: list[Job], done: Callable[[dict], None], *, workers: int, ti
         job = lanes.next(lane)
         if job is not None:
             with _single_threaded_children():  # a replaced worker process inherits it too
-                fut = pools[lane].schedule(solve_job, args=(job, plots, warm_start), timeout=timeout)
+                fut = pools[lane].schedule(in_pool_worker, args=(solve_job, job, plots, warm_start), timeout=timeout)
             active[fut] = (lane, job)
 
     try:
@@ -615,8 +642,8 @@ def run_batch(inputs: Iterable[str | Path], out_dir: str | Path, *, workers: int
     """
     if scheduler is not None and dask_local:
         raise BatchError("trenchplan batch: give --scheduler or --dask-local, not both")
-    if workers is not None and workers < 1:
-        raise BatchError(f"trenchplan batch: --workers = {workers}: allowed integers >= 1")
+    if workers is not None and not 1 <= workers <= MAX_WORKERS:
+        raise BatchError(f"trenchplan batch: --workers = {workers}: allowed integers in [1, {MAX_WORKERS}]")
     if timeout is not None and not (timeout > 0 and math.isfinite(timeout)):
         raise BatchError(f"trenchplan batch: --timeout = {timeout:g}: allowed (0, inf) s")
     if (scheduler is not None or dask_local) and not dask_available():
@@ -635,7 +662,7 @@ def run_batch(inputs: Iterable[str | Path], out_dir: str | Path, *, workers: int
         else:
             todo.append(job)
     skipped = len(records)
-    n_workers = workers or min(os.cpu_count() or 1, max(len(todo), 1))
+    n_workers = min(workers or os.cpu_count() or 1, max(len(todo), 1))  # no idle workers
     show = sys.stderr.isatty() if progress is None else progress
     from tqdm import tqdm
 

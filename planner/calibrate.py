@@ -122,6 +122,8 @@ def load_trials(path: str) -> Trials:
             lines = fh.read().splitlines()
     except OSError as exc:
         raise CalibrationInputError(f"trials = '{path}' cannot be read: {exc.strerror}") from None
+    except UnicodeDecodeError:
+        raise CalibrationInputError(f"trials = '{path}' cannot be read: not UTF-8 text") from None
     header = "\n".join(ln for ln in lines if ln.startswith("#"))
     body = [ln for ln in lines if ln.strip() and not ln.startswith("#")]
     rows = list(csv.reader(body))

@@ -59,13 +59,17 @@ def _handler(signum, frame) -> None:
 
 
 @contextlib.contextmanager
-def handle_interrupts() -> Iterator[None]:
-    """Within the block, SIGINT and SIGTERM raise :class:`Interrupted` (main thread only)."""
+def handle_interrupts(signals: tuple[int, ...] = SIGNALS) -> Iterator[None]:
+    """Within the block, ``signals`` (SIGINT and SIGTERM) raise :class:`Interrupted` (main thread only).
+
+    A batch's pool worker handles SIGTERM alone (how the pool ends it, on a
+    timeout or an interrupt): it leaves SIGINT to the batch's own process.
+    """
     global _pending, _held, _installed
     if threading.current_thread() is not threading.main_thread():
         yield
         return
-    old = {s: signal.signal(s, _handler) for s in SIGNALS}
+    old = {s: signal.signal(s, _handler) for s in signals}
     _pending, _held, _installed = None, False, True
     try:
         yield

@@ -50,18 +50,19 @@ def write_soil_file(path: str | Path, soil: Soil, comment: str = "") -> Path:
 def load_soil_file(path: str | Path) -> Soil:
     """Read and validate a soil file; every failure is a one-line :class:`SoilFileError`."""
     from planner.spec import SoilSpec, _BadPreset, _Missing
+    from planner.spec_loader import read_yaml_text
 
     p = Path(path)
     try:
-        data = yaml.safe_load(p.read_text())
+        text = p.read_text()
     except FileNotFoundError:
         raise SoilFileError(f"soil file '{path}': no such file") from None
     except (IsADirectoryError, PermissionError, UnicodeDecodeError) as exc:
         raise SoilFileError(f"soil file '{path}': cannot read: {exc.__class__.__name__}") from None
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f" line {mark.line + 1}" if mark is not None else ""
-        raise SoilFileError(f"soil file '{path}':{where} invalid YAML") from None
+    try:  # the specs' YAML reading: 1e6 is a number, a key given twice and deep nesting are errors
+        data = read_yaml_text(text, f"soil file '{path}'")
+    except InputError as exc:
+        raise SoilFileError(str(exc)) from None
     if not isinstance(data, dict):
         raise SoilFileError(f"soil file '{path}': expected a mapping of soil keys")
     if "file" in data:

@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import copy
 import itertools
+import math
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -36,6 +37,8 @@ from planner.spec import SpecError
 
 _SEGMENT = re.compile(r"^([A-Za-z_][A-Za-z0-9_]*)((?:\[\d+\])*)$")
 _SWEEP_KEYS = ("name", "base", "set", "grid")
+#: Most points one sweep may have (each is a spec file and a solve): checked before any point is made.
+MAX_SWEEP_POINTS = 10_000
 
 
 @dataclass(frozen=True)
@@ -133,6 +136,10 @@ def expand_sweep(data: dict, source: str = "<sweep>") -> Sweep:
         if not isinstance(values, list) or not values:
             raise SpecError(f"{source}: sweep.grid.{path}: expected a non-empty list of values", f"sweep.grid.{path}")
         axes[str(path)] = values
+    n_points = math.prod(len(v) for v in axes.values())
+    if n_points > MAX_SWEEP_POINTS:
+        raise SpecError(f"{source}: sweep.grid: {n_points:.3g} points: allowed at most {MAX_SWEEP_POINTS} "
+                        "(split the sweep)", "sweep.grid")
     fixed = body.get("set") or {}
     if not isinstance(fixed, dict):
         raise SpecError(f"{source}: sweep.set: expected a mapping of field paths to values", "sweep.set")
@@ -179,4 +186,4 @@ def dump_point(point: SweepPoint, sweep: Sweep) -> str:
         point.data, sort_keys=False, default_flow_style=None)
 
 
-__all__ = ["Sweep", "SweepPoint", "is_sweep", "parse_path", "set_path", "expand_sweep", "dump_point"]
+__all__ = ["MAX_SWEEP_POINTS", "Sweep", "SweepPoint", "is_sweep", "parse_path", "set_path", "expand_sweep", "dump_point"]

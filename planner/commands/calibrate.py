@@ -33,6 +33,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from dynamics.errors import check_range
     from dynamics.presets import wheel
     from planner.calibrate import FitSettings, calibrate_file
     from planner.commands.common import UsageError
@@ -44,8 +45,7 @@ def run(args: argparse.Namespace) -> int:
     if not 1 <= args.starts <= 100:
         raise UsageError(f"trenchplan calibrate: --starts = {args.starts}: allowed [1, 100]")
     for flag, v in (("--sigma-force", args.sigma_force), ("--sigma-sinkage-mm", args.sigma_sinkage_mm)):
-        if not v > 0:
-            raise UsageError(f"trenchplan calibrate: {flag} = {v:g}: allowed (0, inf)")
+        check_range(flag, v, 0.0, None, lo_open=True)  # finite and > 0: an infinite sigma drops its residuals
     settings = FitSettings(sigma_force=args.sigma_force, sigma_sinkage=args.sigma_sinkage_mm * 1e-3,
                            starts=args.starts)
     names = [n.strip() for n in args.fit.split(",") if n.strip()]

@@ -1,0 +1,139 @@
+"""The issue-11 contract on the newer surfaces (batch, sweeps, calibrate, soil files): one line, exit 2,
+never a traceback; no temporary file left when a batch worker is ended; nothing unbounded.
+
+Each case failed before its fix (found by trying them as a hostile user would). No solves here: every
+case is refused before any work, or the worker runs a plain file write.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures
+import multiprocessing
+import time
+from pathlib import Path
+
+import pytest
+
+from planner.batch import BatchError, in_pool_worker, run_batch
+from planner.calibrate import CalibrationInputError, load_trials
+from planner.cli import main
+from planner.io import atomic_write
+from planner.soil_file import SoilFileError, load_soil_file
+from planner.spec import SpecError
+from planner.sweep import MAX_SWEEP_POINTS, expand_sweep
+
+ROOT = Path(__file__).resolve().parents[1]
+TINY = ROOT / "tests" / "data" / "tiny.yaml"
+
+
+def one_line_exit_2(capsys, argv) -> str:
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "Traceback" not in err, err
+    return err
+
+
+# ---------------------------------------------------------------- batch
+
+@pytest.mark.parametrize("workers", [10**6, 100_000])
+def test_batch_workers_beyond_the_limit_are_refused_before_any_work(tmp_path, capsys, workers):
+    # before: a million worker pools were set up (6 GB, no answer after 5 minutes) for one problem
+    err = one_line_exit_2(capsys, ["batch", str(TINY), "--out", str(tmp_path / "o"), "--workers", str(workers)])
+    assert "--workers" in err and "256" in err
+    assert not (tmp_path / "o").exists()
+
+
+def test_batch_never_starts_more_workers_than_problems(tmp_path, monkeypatch):
+    import planner.batch as batch
+
+    seen = {}
+    monkeypatch.setattr(batch, "run_local", lambda jobs, done, *, workers, **kw: seen.setdefault("workers", workers))
+    run_batch([TINY], tmp_path / "o", workers=64, summary_plots=False)
+    assert seen["workers"] == 1
+
+
+def test_a_sweep_over_the_point_limit_fails_alone_before_its_points_are_made(tmp_path):
+    side = 1000  # 10^9 points: before, expand_sweep listed them all (memory) and the batch wrote a spec for each
+    data = {"sweep": {"base": str(TINY), "grid": {"target.depth": [0.01] * side, "trench.speed": [0.03] * side,
+                                                   "soil.friction_angle_deg": [30] * side}}}
+    t0 = time.monotonic()
+    with pytest.raises(SpecError, match=rf"sweep.grid: 1e\+09 points: allowed at most {MAX_SWEEP_POINTS}"):
+        expand_sweep(data, str(tmp_path / "huge.yaml"))
+    assert time.monotonic() - t0 < 5
+    ok = {"sweep": {"base": str(TINY), "grid": {"target.depth": [0.01] * MAX_SWEEP_POINTS}}}
+    assert len(expand_sweep(ok, "ok.yaml").points) == MAX_SWEEP_POINTS
+
+
+def _write_slowly(path: str) -> None:
+    """A file write that is still going when the pool ends the worker."""
+    def write(f):
+        f.write("partial")
+        f.flush()
+        time.sleep(60)
+
+    atomic_write(path, write)
+
+
+def test_a_batch_worker_ended_by_its_timeout_leaves_no_temporary_file(tmp_path):
+    # before: the pool's SIGTERM killed the worker at once, leaving .NAME.XXXX.tmp in the problem's folder
+    # (seen after SIGINT of a batch: the pool stops its workers the same way)
+    from pebble import ProcessPool
+
+    target = tmp_path / "result.json"
+    with ProcessPool(max_workers=1, context=multiprocessing.get_context("spawn")) as pool:
+        fut = pool.schedule(in_pool_worker, args=(_write_slowly, str(target)), timeout=8)
+        t0 = time.monotonic()
+        while not list(tmp_path.glob(".*.tmp")) and time.monotonic() - t0 < 60:
+            time.sleep(0.05)  # the worker is writing
+        assert list(tmp_path.glob(".*.tmp"))
+        with pytest.raises(concurrent.futures.TimeoutError):
+            fut.result(timeout=60)
+    t0 = time.monotonic()
+    while list(tmp_path.glob(".*.tmp")) and time.monotonic() - t0 < 10:
+        time.sleep(0.05)  # the ended worker's clean-up
+    assert sorted(p.name for p in tmp_path.iterdir()) == []
+
+
+# ---------------------------------------------------------------- calibrate
+
+def test_calibrate_trials_that_are_not_text_are_one_line(tmp_path):
+    bad = tmp_path / "t.csv"
+    bad.write_bytes(b"\xff\xfe\x00garbage")  # before: UnicodeDecodeError traceback
+    with pytest.raises(CalibrationInputError, match="cannot be read"):
+        load_trials(str(bad))
+
+
+@pytest.mark.parametrize("flag", ["--sigma-force", "--sigma-sinkage-mm"])
+def test_calibrate_infinite_weights_are_refused(tmp_path, capsys, flag):
+    # before: inf was taken (the range printed (0, inf)) and the fit ran with that residual weighted 0
+    err = one_line_exit_2(capsys, ["calibrate", str(ROOT / "data" / "wheel_testbed_trials.csv"), "--wheel",
+                                   "k10-testbed", "--soil", "testbed-sand", "--fit", "cohesion",
+                                   "--out", str(tmp_path / "fit.yaml"), flag, "inf"])
+    assert flag in err and "(0, inf)" in err
+
+
+# ---------------------------------------------------------------- soil files
+
+def test_soil_file_numbers_read_as_in_specs(tmp_path):
+    f = tmp_path / "s.yaml"
+    f.write_text("preset: icra2019\nk_phi: 1e6\n")  # before: "k_phi: Input should be a valid number" (YAML 1.1)
+    assert load_soil_file(f).k_phi == 1e6
+
+
+@pytest.mark.parametrize("text, match", [
+    ("a: " + "[" * 5000 + "]" * 5000 + "\n", "nested too deeply"),  # before: RecursionError traceback
+    ("cohesion: 1\ncohesion: 2\n", "duplicate key"),  # before: the last one silently won
+])
+def test_soil_file_yaml_errors_are_one_line(tmp_path, capsys, text, match):
+    f = tmp_path / "s.yaml"
+    f.write_text(text)
+    with pytest.raises(SoilFileError, match=match):
+        load_soil_file(f)
+    err = one_line_exit_2(capsys, ["wheel", "--soil", str(f), "--load", "10", "--slip", "0.2"])
+    assert "soil file" in err
+
+
+def test_batch_error_is_an_input_error():
+    from dynamics.errors import InputError
+
+    assert issubclass(BatchError, InputError)
