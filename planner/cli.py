@@ -48,6 +48,12 @@ COMMANDS = {
 }
 
 
+def one_line(text: str) -> str:
+    """``text`` with line breaks and other unprintable characters escaped (``\\n``, ``\\x1e``): an error
+    message quoting what the user typed (a file name, a preset) stays one line on the terminal."""
+    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
+
+
 class _Parser(argparse.ArgumentParser):
     def __init__(self, *args, **kwargs):
         super().__init__(*args, **kwargs)
@@ -78,7 +84,7 @@ def main(argv: list[str] | None = None) -> int:
             finally:
                 sys.stdout.flush()  # a closed pipe shows here, inside the handlers below
         except InputError as exc:  # parameters, presets, specs, result files, the command line
-            print(f"error: {exc}", file=sys.stderr)
+            print(f"error: {one_line(str(exc))}", file=sys.stderr)
             return 2
         except Interrupted as exc:
             print(f"trenchplan: {exc}; stopped", file=sys.stderr)

@@ -166,3 +166,31 @@ def test_json_is_finite_everywhere_in_the_allowed_ranges(capsys, log_load, slip,
     assert all(math.isfinite(v) for v in json.loads(out).values())
     status, out, err = run(capsys, ["profile", *common])
     assert status in (0, 2), err  # 2: a load that sinks the wheel past the trench model's limit
+
+
+BATCH_OPTIONS = ["--out", "--workers", "--timeout", "--scheduler", "--dask-local", "--force", "--plots",
+                 "--warm-start"]
+CALIBRATE_OPTIONS = ["--wheel", "--soil", "--fit", "--out", "--name", "--starts", "--sigma-force",
+                     "--sigma-sinkage-mm", "--cross-validate"]
+
+
+@SETTINGS
+@given(data=st.data())
+def test_batch_and_calibrate_on_arbitrary_arguments(capsys, tmp_path, monkeypatch, data):
+    """The argument checks of the newer commands. No solve or fit can start: the only spec input is an
+    empty folder and the only trials file is empty, so every run ends at exit 2 with one line, writing nothing."""
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "empty").mkdir(exist_ok=True)
+    (tmp_path / "trials.csv").write_text("")
+    command = data.draw(st.sampled_from(["batch", "calibrate"]))
+    if command == "batch":
+        numeric = ["--workers", "--timeout"]
+        argv = ["batch", "empty", *data.draw(st.one_of(tokens(BATCH_OPTIONS), valued(BATCH_OPTIONS, numeric)))]
+    else:
+        numeric = ["--starts", "--sigma-force", "--sigma-sinkage-mm"]
+        required = ["--wheel", "k10-testbed", "--soil", "testbed-sand", "--fit", "cohesion", "--out", "fit.yaml"]
+        argv = ["calibrate", "trials.csv", *required,
+                *data.draw(st.one_of(tokens(CALIBRATE_OPTIONS), valued(CALIBRATE_OPTIONS, numeric)))]
+    status, _, _ = run(capsys, argv)
+    assert status == 2, argv
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["empty", "trials.csv"]

@@ -137,3 +137,16 @@ def test_batch_error_is_an_input_error():
     from dynamics.errors import InputError
 
     assert issubclass(BatchError, InputError)
+
+
+@pytest.mark.parametrize("argv", [
+    ["wheel", "--soil", "a\nb", "--load", "1", "--slip", "0.1"],
+    ["batch", "x\ny", "--out", "o"],
+    ["calibrate", "t.csv", "\x1e", "--wheel", "k10-testbed", "--soil", "testbed-sand", "--fit", "cohesion",
+     "--out", "f.yaml"],
+])
+def test_an_error_quoting_a_line_break_the_user_typed_is_still_one_line(capsys, tmp_path, monkeypatch, argv):
+    # before: "error: soil = 'a" and "b' is unknown..." on two lines (\x1e too, for str.splitlines)
+    monkeypatch.chdir(tmp_path)
+    err = one_line_exit_2(capsys, argv)
+    assert "\\n" in err or "\\x1e" in err
