@@ -150,3 +150,52 @@ def test_an_error_quoting_a_line_break_the_user_typed_is_still_one_line(capsys, 
     monkeypatch.chdir(tmp_path)
     err = one_line_exit_2(capsys, argv)
     assert "\\n" in err or "\\x1e" in err
+
+
+# ---------------------------------------------------------------- task specs
+
+def test_a_task_site_too_large_for_its_height_map_is_refused_at_validation(tmp_path, capsys):
+    # before: a 2 km site at 2 mm asked numpy for 7.3 TiB after validation (MemoryError traceback)
+    import yaml
+
+    from planner.tasks import load_task
+    from planner.tasks.spec import MAX_SITE_NODES
+
+    data = yaml.safe_load((ROOT / "problems" / "cable-burial.yaml").read_text())
+    data["site"].update(x_range=[-1000, 1000], y_range=[-1000, 1000], spacing=0.002)
+    spec = tmp_path / "huge.yaml"
+    spec.write_text(yaml.safe_dump(data))
+    err = one_line_exit_2(capsys, ["solve", str(spec), "--out", str(tmp_path / "out")])
+    assert "site:" in err and f"allowed at most {MAX_SITE_NODES:.3g}" in err
+    assert not (tmp_path / "out").exists()
+    data["site"].update(x_range=[-9.9, 9.9], y_range=[-9.9, 9.9], spacing=0.01)  # 20 m square at 1 cm: allowed
+    spec.write_text(yaml.safe_dump(data))
+    assert load_task(spec).spacing == 0.01
+
+
+@pytest.mark.parametrize("spec, where, points, match", [
+    # before: a bowtie footprint was planned and reported `success` (two triangles of ramp, even-odd rule)
+    ("ramp.yaml", "ramp.footprint", [[0.3, 0.035], [0.8, 0.085], [0.8, 0.035], [0.3, 0.085]], "edges 0 and 2 cross"),
+    ("cable-burial.yaml", "site.polygons", [[[-0.55, 0.5], [-0.35, 0.8], [-0.35, 0.5], [-0.55, 0.8]]],
+     "edges 0 and 2 cross"),
+    ("ramp.yaml", "ramp.footprint", [[0.3, 0.035], [0.5, 0.035], [0.8, 0.035]], "enclose no area"),
+    ("cable-burial.yaml", "site.polygons", [[[0, 0.5], [0.1, 0.5], [0.2, 0.5]]], "enclose no area"),
+])
+def test_task_polygons_must_be_simple_with_area(tmp_path, spec, where, points, match):
+    import yaml
+
+    from planner.tasks import load_task
+
+    data = yaml.safe_load((ROOT / "problems" / spec).read_text())
+    section, key = where.split(".")
+    data[section][key] = points
+    f = tmp_path / spec
+    f.write_text(yaml.safe_dump(data))
+    with pytest.raises(SpecError, match=match) as info:
+        load_task(f)
+    assert where in str(info.value) and "\n" not in str(info.value)
+    square = [[0.3, 0.035], [0.8, 0.035], [0.8, 0.085], [0.3, 0.085]]  # the shipped footprint, any winding
+    data = yaml.safe_load((ROOT / "problems" / "ramp.yaml").read_text())
+    data["ramp"]["footprint"] = square[::-1]
+    f.write_text(yaml.safe_dump(data))
+    assert len(load_task(f).ramp.footprint) == 4

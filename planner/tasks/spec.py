@@ -27,7 +27,7 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Annotated, Literal
 
-from pydantic import BeforeValidator, PrivateAttr, field_validator
+from pydantic import BeforeValidator, PrivateAttr, field_validator, model_validator
 from pydantic_core import PydanticCustomError
 
 from dynamics.errors import ParameterError
@@ -57,6 +57,29 @@ def _polyline(pts, least: int, what: str):
     return pts
 
 
+#: Most height-map nodes a site may have (a 20 m x 20 m site at 1 cm; each map is 8 bytes a node and a
+#: task keeps several): a site of kilometres at 2 mm asked numpy for terabytes, a MemoryError traceback.
+MAX_SITE_NODES = 4_000_000
+
+
+def _simple_polygon(pts):
+    """A polygon with area whose edges do not cross (a bowtie footprint was solved as two triangles)."""
+    from planner.routes.site import _segments_cross
+
+    n = len(pts)
+    for i in range(n):
+        for j in range(i + 2, n):
+            if i == 0 and j == n - 1:
+                continue  # neighbours through the closing edge
+            if _segments_cross(pts[i], pts[(i + 1) % n], pts[j], pts[(j + 1) % n]):
+                raise PydanticCustomError("polygon", f"edges {i} and {j} cross: allowed a simple polygon "
+                                          "(edges meet only at their shared corners)")
+    area = 0.5 * sum(pts[k][0] * pts[(k + 1) % n][1] - pts[(k + 1) % n][0] * pts[k][1] for k in range(n))
+    if abs(area) < 1e-12:
+        raise PydanticCustomError("polygon", "the points enclose no area (a polygon needs three not in a line)")
+    return pts
+
+
 class SiteSpec(_Model):
     """The work site [m]: its rectangle, the height-map spacing, circular and polygonal obstacles."""
 
@@ -72,8 +95,18 @@ class SiteSpec(_Model):
     @classmethod
     def _polygons(cls, polys):
         for p in polys:
-            _polyline(p, 3, "a polygon")
+            _simple_polygon(_polyline(p, 3, "a polygon"))
         return polys
+
+    @model_validator(mode="after")
+    def _nodes(self):
+        (xl, xh), (yl, yh) = self.x_range, self.y_range
+        n = (math.floor((xh - xl) / self.spacing) + 2) * (math.floor((yh - yl) / self.spacing) + 2)
+        if n > MAX_SITE_NODES:
+            raise PydanticCustomError(
+                "site_nodes", f"x_range x y_range at spacing {self.spacing:g} m is {n:.3g} height-map nodes: "
+                f"allowed at most {MAX_SITE_NODES:.3g} (a smaller site or a coarser spacing)")
+        return self
 
 
 class PoseSpec(_Model):
@@ -145,7 +178,7 @@ class RampGeometrySpec(_Model):
     @field_validator("footprint")
     @classmethod
     def _footprint(cls, pts):
-        return _polyline(pts, 3, "a polygon")
+        return _simple_polygon(_polyline(pts, 3, "a polygon"))
 
     @field_validator("axis")
     @classmethod
@@ -341,4 +374,4 @@ class Task:
         return _jsonable(asdict(self))
 
 
-__all__ = ["TASK_KINDS", "CableBurialSpec", "RampSpec", "Task", "CableTask", "RampTask", "RouteOptions"]
+__all__ = ["MAX_SITE_NODES", "TASK_KINDS", "CableBurialSpec", "RampSpec", "Task", "CableTask", "RampTask", "RouteOptions"]
