@@ -552,33 +552,40 @@ def calibrate_file(trials_path: str, wheel: Wheel, base: Soil, names, out: str, 
 
     Files (atomically): ``out`` (the fitted soil, :mod:`planner.soil_file`),
     ``<out stem>_report.md``, ``<out stem>_parity.png``,
-    ``<out stem>_force_slip.png``. Returns {"result", "report", "paths"}.
+    ``<out stem>_force_slip.png``. Every place is checked before the fit, and
+    the soil file is written last (an interrupted run leaves no fitted soil
+    without its report). Returns {"result", "report", "paths"}.
     """
     from pathlib import Path
 
-    from planner.io import atomic_savefig, atomic_write_text
+    from planner.io import atomic_savefig, atomic_write_text, check_output_file
     from planner.soil_file import write_soil_file
 
+    outp = Path(out)
+    stem = outp.with_suffix("")
+    places = {"report": Path(f"{stem}_report.md"), "parity": Path(f"{stem}_parity.png"),
+              "force_slip": Path(f"{stem}_force_slip.png")}
+    check_output_file(outp, "--out", (".yaml", ".yml"))
+    for key, place in places.items():  # before: a folder named like the report failed after the whole fit
+        check_output_file(place, f"--out's {key}", (place.suffix,))
     trials = load_trials(trials_path)
     names = _check_names(base, names)
-    outp = Path(out)
     name = name or outp.stem
     source = (f"trenchplan calibrate {trials_path} --wheel {wheel.name} --soil {base.name} "
               f"--fit {','.join(names)}")
     result = fit(trials, wheel, base, names, settings=settings, name=name, source=source)
     cv = cross_validate(trials, wheel, base, names, settings=settings) if cross_validation else None
     report = report_text(trials, wheel, base, result, settings, cv)
-    stem = outp.with_suffix("")
-    paths = {"soil": write_soil_file(outp, result.soil, f"Soil fitted by {source}\n"
-                                                       f"(exact-model objective {result.objective:.6g}; report "
-                                                       f"{stem.name}_report.md)"),
-             "report": atomic_write_text(f"{stem}_report.md", report)}
+    paths = {"report": atomic_write_text(places["report"], report)}
     import matplotlib.pyplot as plt
 
     fig = plot_parity(trials, predict(base, wheel, trials), result.prediction, (base.name, name))
-    paths["parity"] = atomic_savefig(fig, f"{stem}_parity.png")
+    paths["parity"] = atomic_savefig(fig, places["parity"])
     plt.close(fig)
     fig = plot_force_slip(trials, wheel, {base.name: base, name: result.soil})
-    paths["force_slip"] = atomic_savefig(fig, f"{stem}_force_slip.png")
+    paths["force_slip"] = atomic_savefig(fig, places["force_slip"])
     plt.close(fig)
+    paths["soil"] = write_soil_file(outp, result.soil, f"Soil fitted by {source}\n"
+                                                       f"(exact-model objective {result.objective:.6g}; report "
+                                                       f"{stem.name}_report.md)")
     return {"result": result, "report": report, "paths": paths, "cross_validation": cv}

@@ -199,3 +199,14 @@ def test_task_polygons_must_be_simple_with_area(tmp_path, spec, where, points, m
     data["ramp"]["footprint"] = square[::-1]
     f.write_text(yaml.safe_dump(data))
     assert len(load_task(f).ramp.footprint) == 4
+
+
+def test_calibrate_checks_every_output_place_before_the_fit(tmp_path, capsys):
+    # before: a folder named like the report failed after the whole fit (IsADirectoryError traceback),
+    # the fitted soil file already written without its report
+    (tmp_path / "fit_report.md").mkdir()
+    err = one_line_exit_2(capsys, ["calibrate", str(ROOT / "data" / "wheel_testbed_trials.csv"), "--wheel",
+                                   "k10-testbed", "--soil", "testbed-sand", "--fit", "cohesion",
+                                   "--out", str(tmp_path / "fit.yaml")])
+    assert "report" in err and "not a regular file" in err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["fit_report.md"]
