@@ -21,6 +21,7 @@ import time
 
 import numpy as np
 
+from dynamics.branching import SHARPNESS_MAX
 from planner.diagnosis import failure, fine_grid, precheck, station_limits
 from planner.evaluation import grid_evaluation, profile_errors, station_objective, station_penalty
 from planner.grid_search import grid_search
@@ -37,9 +38,9 @@ BACKOFF_ROUNDS = 3
 #: Groups the back-off can tighten in the NLP (the others it cannot fix).
 BACKOFF_GROUPS = ("traction", "lateral", "torque", "sinkage")
 #: Sharpness continuation: after the solve at ``solver.sharpness`` the NLP is re-solved warm at
-#: twice the sharpness, again and again up to this value (blends ~1 deg / 1000 wide, dynamics.branching;
-#: the largest sharpness a spec may ask for).
-MAX_SHARPNESS = 1000.0
+#: twice the sharpness, again and again up to the largest sharpness a spec may ask for
+#: (dynamics.branching.SHARPNESS_MAX: blends ~1 deg / 1000 wide).
+MAX_SHARPNESS = SHARPNESS_MAX
 #: The continuation stops at the first level that does not lower the best verified exact objective
 #: by at least this fraction (or whose IPOPT run fails).
 CONTINUATION_RTOL = 1e-3
