@@ -163,6 +163,8 @@ def validate_spec(root: type[BaseModel], data: Any, source: str = "<spec>", comm
         raise SpecError(f"{source}: empty spec")
     if not isinstance(data, dict):
         raise SpecError(f"{source}: expected a mapping of keys at the top level, got {type(data).__name__}")
+    if "sweep" in data and "sweep" not in root.model_fields:  # before: "soil: required key is missing (and 5 more)"
+        raise SpecError(f"{source}: sweep: a sweep file stands for many specs: solve it with trenchplan batch", "sweep")
     try:
         spec = root.model_validate(data)
     except ValidationError as exc:

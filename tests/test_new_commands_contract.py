@@ -210,3 +210,9 @@ def test_calibrate_checks_every_output_place_before_the_fit(tmp_path, capsys):
                                    "--out", str(tmp_path / "fit.yaml")])
     assert "report" in err and "not a regular file" in err
     assert sorted(p.name for p in tmp_path.iterdir()) == ["fit_report.md"]
+
+
+def test_solve_on_a_sweep_file_points_to_batch(tmp_path, capsys):
+    err = one_line_exit_2(capsys, ["solve", str(ROOT / "problems" / "sweeps" / "toyoura-depths.yaml"),
+                                   "--out", str(tmp_path / "out")])
+    assert "sweep" in err and "trenchplan batch" in err and "required key" not in err
