@@ -124,23 +124,44 @@ class PassesSpec(_Model):
     station_spacing: _ranged(0.01, 1.0, unit="m") = 0.05
 
 
+@dataclass(frozen=True)
+class RouteOptions:
+    """Transit options (SI, radians) handed to :func:`planner.routes.plan_route`; the defaults of ``routes:``."""
+
+    planner: str = "RRT"
+    runs: int = 2
+    time_limit: float = 60.0
+    max_checks: int = 300_000
+    max_speed: float = 0.1
+    max_curvature: float = 5.0
+    trench_depth: float = 0.015
+    pile_height: float = 0.015
+    goal_tolerance: float = 0.03
+    goal_tolerance_yaw: float = math.radians(10.0)
+    traction_margin: float = 0.0
+    max_lead: float = 1.2
+
+
+_RO = RouteOptions()
+
+
 class RoutesSpec(_Model):
     """Transits (planner.routes, OMPL) and the no-go thresholds of the wheels between passes."""
 
-    planner: Literal["RRT", "EST", "KPIECE1"] = "RRT"
-    runs: _ranged_int(1, 50) = 2
-    time_limit: _ranged(0.0, 600.0, lo_open=True, unit="s") = 60.0
+    planner: Literal["RRT", "EST", "KPIECE1"] = _RO.planner
+    runs: _ranged_int(1, 50) = _RO.runs
+    time_limit: _ranged(0.0, 600.0, lo_open=True, unit="s") = _RO.time_limit
     # The budget that makes a seeded plan repeat: a run stops after this many validity checks however
     # loaded the machine is; time_limit is only a safety net behind it.
-    max_checks: _ranged_int(1000, 10**8) = 300_000
-    max_speed: _ranged(0.0, 2.0, lo_open=True, unit="m/s") = 0.1
-    max_curvature: _ranged(0.0, 100.0, lo_open=True, unit="1/m") = 5.0
-    trench_depth: _ranged(0.0, 1.0, lo_open=True, unit="m") = 0.015
-    pile_height: _ranged(0.0, 1.0, lo_open=True, unit="m") = 0.015
-    goal_tolerance: _ranged(0.0, 1.0, lo_open=True, unit="m") = 0.03
-    goal_tolerance_deg: _ranged(0.0, 180.0, lo_open=True, unit="deg") = 10.0
-    traction_margin: _ranged(-1e4, 1e4, unit="N") = 0.0
-    max_lead: _ranged(0.0, 10.0, lo_open=True, unit="m") = 1.2
+    max_checks: _ranged_int(1000, 10**8) = _RO.max_checks
+    max_speed: _ranged(0.0, 2.0, lo_open=True, unit="m/s") = _RO.max_speed
+    max_curvature: _ranged(0.0, 100.0, lo_open=True, unit="1/m") = _RO.max_curvature
+    trench_depth: _ranged(0.0, 1.0, lo_open=True, unit="m") = _RO.trench_depth
+    pile_height: _ranged(0.0, 1.0, lo_open=True, unit="m") = _RO.pile_height
+    goal_tolerance: _ranged(0.0, 1.0, lo_open=True, unit="m") = _RO.goal_tolerance
+    goal_tolerance_deg: _ranged(0.0, 180.0, lo_open=True, unit="deg") = math.degrees(_RO.goal_tolerance_yaw)
+    traction_margin: _ranged(-1e4, 1e4, unit="N") = _RO.traction_margin
+    max_lead: _ranged(0.0, 10.0, lo_open=True, unit="m") = _RO.max_lead
 
 
 class CableSpec(_Model):
@@ -287,24 +308,6 @@ class RampSpec(_TaskBase):
 
 #: ``task:`` values and their schema.
 TASK_KINDS = {"cable_burial": CableBurialSpec, "ramp": RampSpec}
-
-
-@dataclass(frozen=True)
-class RouteOptions:
-    """Transit options (SI, radians) handed to :func:`planner.routes.plan_route`."""
-
-    planner: str = "RRT"
-    runs: int = 2
-    time_limit: float = 60.0
-    max_checks: int = 300_000
-    max_speed: float = 0.1
-    max_curvature: float = 5.0
-    trench_depth: float = 0.015
-    pile_height: float = 0.015
-    goal_tolerance: float = 0.03
-    goal_tolerance_yaw: float = 10.0 * DEG
-    traction_margin: float = 0.0
-    max_lead: float = 1.2
 
 
 @dataclass(frozen=True)
