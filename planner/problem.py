@@ -64,8 +64,8 @@ class Target:
         Largest RMS profile error (achieved - target, weighted over the
         lateral grid) at any station for the target to count as reached [m];
         a verified schedule beyond it ends ``target-not-reached``. None:
-        :data:`DEFAULT_TOLERANCE_FRACTION` of the target's depth
-        (:attr:`rms_tolerance`).
+        :data:`DEFAULT_TOLERANCE_FRACTION` of the target's depth, or of its
+        height for a pile target (:attr:`rms_tolerance`).
     """
 
     y: tuple[float, ...]
@@ -84,9 +84,21 @@ class Target:
         return max(float(-z.min()), 0.0) if z.size else 0.0
 
     @property
+    def height(self) -> float:
+        """Height of the target's highest point above the surface, over all stations [m] (0 if none)."""
+        z = self.z_array()
+        return max(float(z.max()), 0.0) if z.size else 0.0
+
+    @property
+    def relief(self) -> tuple[float, str]:
+        """The target's larger extent from the surface [m] and its name: its ``depth`` (a trench) or
+        its ``height`` (a pile, as the multi-pass backfill and ramp passes ask for)."""
+        return (self.depth, "depth") if self.depth >= self.height else (self.height, "height")
+
+    @property
     def rms_tolerance(self) -> float:
-        """``tolerance``, or by default :data:`DEFAULT_TOLERANCE_FRACTION` of :attr:`depth` [m]."""
-        return self.tolerance if self.tolerance is not None else DEFAULT_TOLERANCE_FRACTION * self.depth
+        """``tolerance``, or by default :data:`DEFAULT_TOLERANCE_FRACTION` of the :attr:`relief` [m]."""
+        return self.tolerance if self.tolerance is not None else DEFAULT_TOLERANCE_FRACTION * self.relief[0]
 
 
 @dataclass(frozen=True)

@@ -302,7 +302,8 @@ def _target_reached(problem: Problem, status: str, message: str, report: Verific
     tol = problem.target.rms_tolerance
     if not err[k] > tol:
         return status, message
-    which = "target.tolerance" if problem.target.tolerance is not None else "the default tolerance, a third of its depth,"
+    which = ("target.tolerance" if problem.target.tolerance is not None
+             else f"the default tolerance, a third of its {problem.target.relief[1]},")
     return "target-not-reached", (
         f"target: RMS profile error {err[k] * 1e3:.3g} mm at station {k} (x = {problem.x[k]:.3g} m) > {which} "
         f"{tol * 1e3:.3g} mm ({int(np.sum(err > tol))} of {len(err)} stations); the schedule itself holds every "

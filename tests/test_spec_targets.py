@@ -108,3 +108,14 @@ def test_pile_target_raises_only_its_band():
     assert np.all(z[:, ~inside] == 0)
     with pytest.raises(ValueError, match="hi > lo"):
         tg.pile_target(y, [0.0], band=(0.06, 0.03), heights=[0.01])
+
+
+def test_default_tolerance_is_a_third_of_the_depth_or_of_a_piles_height():
+    y = np.linspace(-0.1, 0.1, 41)
+    trench = tg.depth_width_target(y, [0.0, 0.1], depth=0.012, width=0.05)
+    assert trench.relief == (pytest.approx(0.012), "depth")
+    assert trench.rms_tolerance == pytest.approx(0.004)
+    pile = tg.pile_target(y, [0.0, 0.1], band=(0.03, 0.08), heights=[0.006, 0.015])
+    assert pile.depth == 0.0  # a pile target has no depth: its tolerance must not be 0
+    assert pile.relief == (pytest.approx(0.015), "height")
+    assert pile.rms_tolerance == pytest.approx(0.005)
