@@ -78,6 +78,10 @@ def read_result(path: str | Path) -> Result:
         raise ResultFileError(f"{path}: no such result file") from None
     except (json.JSONDecodeError, UnicodeDecodeError, IsADirectoryError) as exc:
         raise ResultFileError(f"{path}: not a JSON result file ({exc.__class__.__name__})") from None
+    if isinstance(data, dict) and isinstance(data.get("task"), str) and "passes" in data:
+        # A multi-pass task's result.json (planner.tasks): its figures come with the task's solve.
+        raise ResultFileError(f"{path}: a multi-pass task result (task: {data['task']}); plot redraws "
+                              f"single-pass results, a task's PNGs are written by trenchplan solve") from None
     try:
         return Result.from_dict(data)
     except ResultDataError as exc:

@@ -216,3 +216,14 @@ def test_solve_on_a_sweep_file_points_to_batch(tmp_path, capsys):
     err = one_line_exit_2(capsys, ["solve", str(ROOT / "problems" / "sweeps" / "toyoura-depths.yaml"),
                                    "--out", str(tmp_path / "out")])
     assert "sweep" in err and "trenchplan batch" in err and "required key" not in err
+
+
+def test_plot_on_a_task_result_says_it_is_a_task_result_and_writes_nothing(tmp_path, capsys):
+    import json
+
+    (tmp_path / "result.json").write_text(json.dumps(
+        {"name": "cable", "task": "cable_burial", "status": "success", "message": "", "passes": []}))
+    assert main(["plot", str(tmp_path / "result.json")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "multi-pass task result (task: cable_burial)" in err and "\n" not in err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["result.json"]
