@@ -525,14 +525,51 @@ class SolverSpec(_Model):
 
 # ---------------------------------------------------------------- the spec
 
-class Spec(_Model):
-    """A validated problem spec. Build with :func:`load_spec`; convert with :meth:`to_problem`."""
+class _RoverSpec(_Model):
+    """What a single-pass spec and a multi-pass task spec share: names, soil, rover, trenching wheel,
+    where the spec came from, and the mapping of dynamics errors onto YAML paths."""
 
     name: str | None = None
     description: str | None = None
     soil: Annotated[SoilSpec, BeforeValidator(_preset_name)]
     rover: Annotated[RoverSpec, BeforeValidator(_preset_name)]
     trenching_wheel: WheelPosition
+
+    _source: str = PrivateAttr(default="<spec>")
+    _comment: str = PrivateAttr(default="")
+
+    @property
+    def source(self) -> str:
+        return self._source
+
+    def _soil_and_rover(self) -> tuple[Soil, Rover]:
+        """Built soil (a ``file:`` relative to the spec's folder) and rover; a SpecError naming the YAML path."""
+        try:
+            return self.soil.build(Path(self._source).parent), self.rover.build()
+        except ParameterError as exc:
+            raise self._parameter_error(exc) from None
+        except (_Missing, _BadPreset) as exc:
+            raise SpecError(f"{self._source}: {exc}", exc.path) from None
+
+    def _error(self, path: str, value, reason: str) -> SpecError:
+        return SpecError(f"{self._source}: {path} = {_show(value)}: {reason}", path)
+
+    def _parameter_error(self, exc: ParameterError) -> SpecError:
+        """Map a dynamics field name (``soil.lunar.cohesion``, ``wheel.radius``) to its YAML path."""
+        parts = exc.field.split(".")
+        attr = parts[-1]
+        if parts[0] == "soil":
+            path = "soil." + (attr + "_deg" if attr == "friction_angle" else attr)
+        elif parts[0] == "wheel":
+            path = "rover.wheel." + attr
+        else:
+            path = exc.field
+        return self._error(path, exc.value, f"allowed {exc.allowed}")
+
+
+class Spec(_RoverSpec):
+    """A validated problem spec. Build with :func:`load_spec`; convert with :meth:`to_problem`."""
+
     trench: TrenchSpec
     target: TargetSpec
     constraints: ConstraintsSpec = ConstraintsSpec()
@@ -542,22 +579,9 @@ class Spec(_Model):
     trench_model: Literal["reference", "paper"] = DEFAULT_TRENCH_MODEL
     solver: SolverSpec = SolverSpec()
 
-    _source: str = PrivateAttr(default="<spec>")
-    _comment: str = PrivateAttr(default="")
-
-    @property
-    def source(self) -> str:
-        return self._source
-
     def to_problem(self) -> Problem:
         """The typed :class:`Problem` (SI, radians). Raises :class:`SpecError` with the YAML path."""
-        try:
-            soil = self.soil.build(Path(self._source).parent)
-            rover = self.rover.build()
-        except ParameterError as exc:
-            raise self._parameter_error(exc) from None
-        except (_Missing, _BadPreset) as exc:
-            raise SpecError(f"{self._source}: {exc}", exc.path) from None
+        soil, rover = self._soil_and_rover()
         wheel = rover.wheel
         self._check_loads(rover)
         if self.sinkage.mode == "fixed" and not self.sinkage.value < wheel.diameter:
@@ -630,20 +654,6 @@ class Spec(_Model):
             raise SpecError(f"{self._source}: {where}: deeper than any trench this wheel can dig here: allowed up "
                             f"to {limit:g} m ({why}; no trench is deeper than its sinkage)", f"target.{field}")
 
-    def _error(self, path: str, value, reason: str) -> SpecError:
-        return SpecError(f"{self._source}: {path} = {_show(value)}: {reason}", path)
-
-    def _parameter_error(self, exc: ParameterError) -> SpecError:
-        """Map a dynamics field name (``soil.lunar.cohesion``, ``wheel.radius``) to its YAML path."""
-        parts = exc.field.split(".")
-        attr = parts[-1]
-        if parts[0] == "soil":
-            path = "soil." + (attr + "_deg" if attr == "friction_angle" else attr)
-        elif parts[0] == "wheel":
-            path = "rover.wheel." + attr
-        else:
-            path = exc.field
-        return self._error(path, exc.value, f"allowed {exc.allowed}")
 
 
 def _show(v: Any) -> str:

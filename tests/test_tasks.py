@@ -220,3 +220,18 @@ def test_bad_task_specs_are_one_line_errors_naming_the_field(tmp_path, change, e
     res = run_cli("solve", spec, "--out", tmp_path / "out")
     assert res.returncode == 2 and res.stderr.startswith("error: ") and expected in res.stderr
     assert not (tmp_path / "out" / "result.json").exists()
+
+
+def test_a_task_soil_file_is_read_beside_the_spec_and_its_errors_name_the_yaml_path(tmp_path, monkeypatch):
+    def with_soil(soil) -> Path:
+        p = short_task(tmp_path)
+        spec = yaml.safe_load(p.read_text())
+        p.write_text(yaml.safe_dump({**spec, "soil": soil}))
+        return p
+
+    (tmp_path / "sand.yaml").write_text("preset: toyoura\ncohesion: 500\n")
+    spec = with_soil({"file": "sand.yaml"})
+    monkeypatch.chdir("/")  # the file is found beside the spec, not in the working folder
+    assert load_task(spec).soil.cohesion == 500.0
+    with pytest.raises(SpecError, match=r"soil\.friction_angle_deg = 95: allowed \(0, 90\) deg"):
+        load_task(with_soil({"preset": "toyoura", "friction_angle_deg": 95}))

@@ -25,18 +25,16 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass
 from pathlib import Path
-from typing import Annotated, Literal
+from typing import Literal
 
-from pydantic import BeforeValidator, PrivateAttr, field_validator, model_validator
+from pydantic import field_validator, model_validator
 from pydantic_core import PydanticCustomError
 
-from dynamics.errors import ParameterError
 from dynamics.params import DEG, Rover, Soil
-from dynamics.rover import WheelPosition
 from dynamics.trench import DEFAULT_TRENCH_MODEL
 from planner.problem import Constraints, SolverOptions, Weights
-from planner.spec import (ConstraintsSpec, ObjectiveSpec, RoverSpec, SoilSpec, SolverSpec, SpecError, _BadPreset,
-                          _Missing, _Model, _preset_name, _ranged, _ranged_int, _show)
+from planner.spec import (ConstraintsSpec, ObjectiveSpec, SolverSpec, SpecError, _Model, _RoverSpec, _ranged,
+                          _ranged_int)
 
 Coord = _ranged(-1e3, 1e3, unit="m")
 Point = tuple[Coord, Coord]
@@ -213,12 +211,7 @@ class RampLimits(_Model):
     passes: _ranged_int(1, 100) = 10
 
 
-class _TaskBase(_Model):
-    name: str | None = None
-    description: str | None = None
-    soil: Annotated[SoilSpec, BeforeValidator(_preset_name)]
-    rover: Annotated[RoverSpec, BeforeValidator(_preset_name)]
-    trenching_wheel: WheelPosition
+class _TaskBase(_RoverSpec):
     seed: _ranged_int(0, 2**20) = 0
     trench_model: Literal["reference", "paper"] = DEFAULT_TRENCH_MODEL
     site: SiteSpec
@@ -229,17 +222,8 @@ class _TaskBase(_Model):
     objective: ObjectiveSpec = ObjectiveSpec()
     solver: SolverSpec = SolverSpec()
 
-    _source: str = PrivateAttr(default="<spec>")
-    _comment: str = PrivateAttr(default="")
-
     def _common(self) -> dict:
-        try:
-            soil, rover = self.soil.build(), self.rover.build()
-        except ParameterError as exc:
-            path = exc.field.replace("wheel.", "rover.wheel.") if exc.field.startswith("wheel.") else exc.field
-            raise SpecError(f"{self._source}: {path} = {_show(exc.value)}: allowed {exc.allowed}", path) from None
-        except (_Missing, _BadPreset) as exc:
-            raise SpecError(f"{self._source}: {exc}", exc.path) from None
+        soil, rover = self._soil_and_rover()
         s, r = self.site, self.routes
         return dict(
             name=self.name or Path(self._source).stem, description=(self.description or self._comment).strip(),
