@@ -69,23 +69,45 @@ class ResultFileError(InputError):
     """A result.json that is missing or not a result: one line, exit status 2."""
 
 
-def read_result(path: str | Path) -> Result:
-    """Read a ``result.json`` written by :func:`write_result`."""
-    p = Path(path)
+def _read_json(path: str | Path):
     try:
-        data = json.loads(p.read_text())
+        return json.loads(Path(path).read_text())
     except FileNotFoundError:
         raise ResultFileError(f"{path}: no such result file") from None
     except (json.JSONDecodeError, UnicodeDecodeError, IsADirectoryError) as exc:
         raise ResultFileError(f"{path}: not a JSON result file ({exc.__class__.__name__})") from None
-    if isinstance(data, dict) and isinstance(data.get("task"), str) and "passes" in data:
-        # A multi-pass task's result.json (planner.tasks): its figures come with the task's solve.
-        raise ResultFileError(f"{path}: a multi-pass task result (task: {data['task']}); plot redraws "
-                              f"single-pass results, a task's PNGs are written by trenchplan solve") from None
+
+
+def _single_pass(data, path) -> Result:
     try:
         return Result.from_dict(data)
     except ResultDataError as exc:
         raise ResultFileError(f"{path}: not a trenchplan result: {exc}") from None
+
+
+def read_result(path: str | Path) -> Result:
+    """Read a single-pass ``result.json`` written by :func:`write_result` (a task's: see :func:`read_any_result`)."""
+    from planner.tasks.result import is_task_result_data
+
+    data = _read_json(path)
+    if is_task_result_data(data):
+        raise ResultFileError(f"{path}: a multi-pass task result (task: {data['task']}), not a single-pass "
+                              f"one; read it with read_any_result") from None
+    return _single_pass(data, path)
+
+
+def read_any_result(path: str | Path):
+    """A ``result.json`` of either kind: a :class:`Result`, or a multi-pass task's
+    :class:`planner.tasks.result.TaskResult` with its ``terrain.npz`` (read from beside it).
+
+    Every failure is a one-line :class:`ResultFileError`.
+    """
+    from planner.tasks.result import is_task_result_data, task_result_from_files
+
+    data = _read_json(path)
+    if is_task_result_data(data):
+        return task_result_from_files(data, path)
+    return _single_pass(data, path)
 
 
 def summary_line(result: Result) -> str:
@@ -121,5 +143,5 @@ def solve_spec_file(spec_path: str | Path, out_dir: str | Path, *, progress: boo
     return result, write_result(result, out_dir, plots=plots)
 
 
-__all__ = ["RESULT_JSON", "SCHEDULE_CSV", "SCHEDULE_COLUMNS", "schedule_csv", "write_result", "read_result",
+__all__ = ["RESULT_JSON", "SCHEDULE_CSV", "SCHEDULE_COLUMNS", "schedule_csv", "write_result", "read_result", "read_any_result",
            "ResultFileError", "summary_line", "solve_spec_file"]

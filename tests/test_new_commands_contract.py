@@ -218,12 +218,19 @@ def test_solve_on_a_sweep_file_points_to_batch(tmp_path, capsys):
     assert "sweep" in err and "trenchplan batch" in err and "required key" not in err
 
 
-def test_plot_on_a_task_result_says_it_is_a_task_result_and_writes_nothing(tmp_path, capsys):
+def test_plot_on_a_task_result_without_its_terrain_file_names_it_and_writes_nothing(tmp_path, capsys):
     import json
 
     (tmp_path / "result.json").write_text(json.dumps(
         {"name": "cable", "task": "cable_burial", "status": "success", "message": "", "passes": []}))
     assert main(["plot", str(tmp_path / "result.json")]) == 2
     err = capsys.readouterr().err.strip()
-    assert "multi-pass task result (task: cable_burial)" in err and "\n" not in err
+    assert "task result needs its terrain.npz" in err and "\n" not in err
     assert sorted(p.name for p in tmp_path.iterdir()) == ["result.json"]
+    import numpy as np
+
+    np.savez(tmp_path / "terrain.npz", x=np.zeros(3), y=np.zeros(2), z=np.zeros((2, 2)), z0=np.zeros((2, 2)))
+    assert main(["plot", str(tmp_path / "result.json")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "not a complete task result" in err and "\n" not in err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["result.json", "terrain.npz"]

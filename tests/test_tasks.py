@@ -77,6 +77,28 @@ def test_shipped_cable_burial_is_completed_and_the_cover_holds_on_the_final_map(
         assert name in paths and paths[name].stat().st_size > 0
 
 
+def test_a_task_result_reads_back_from_its_files_and_plot_redraws_its_figures(cable, tmp_path):
+    from planner.cli import main
+    from planner.output import read_any_result
+    from planner.tasks.result import TaskResult
+
+    result, paths, js, _ = cable
+    back = read_any_result(paths["result.json"])
+    assert isinstance(back, TaskResult)
+    assert (back.name, back.kind, back.status, back.message) == (result.name, result.kind, result.status,
+                                                                 result.message)
+    assert back.to_dict() == js  # what it writes again is what was written
+    np.testing.assert_array_equal(back.z, result.z)
+    assert [label for label, _ in back.snapshots] == [label for label, _ in result.snapshots]
+    for (_, a), (_, b) in zip(back.snapshots, result.snapshots):
+        np.testing.assert_array_equal(a, b)
+    assert [p.kind for p in back.passes] == [p.kind for p in result.passes]
+    assert back.passes[0].achieved == result.passes[0].achieved
+    assert main(["plot", str(paths["result.json"]), "--out", str(tmp_path)]) == 0
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(TASK_FIGURES)
+    assert main(["plot", str(paths["result.json"]), "--out", str(tmp_path / "x"), "--stations", "1"]) == 2
+
+
 def test_working_passes_record_their_schedules_and_depths(cable):
     _, _, js, _ = cable
     for p in js["passes"]:

@@ -89,6 +89,22 @@ class PassRecord:
         out.update(self.achieved)
         return out
 
+    @classmethod
+    def from_dict(cls, data: dict) -> PassRecord:
+        """The inverse of :meth:`to_dict` (a record read back from result.json); unknown keys are ``achieved``."""
+        known = {"kind", "message", "path", "duration", "energy", "soil_moved", "timing", "direction",
+                 "wheel_path", "lead_in", "lead_out", "stations"}
+        wheel_path = data.get("wheel_path")
+        return cls(kind=data["kind"], path=np.asarray(data["path"], float).reshape(-1, 3),
+                   message=data.get("message", ""),
+                   wheel_path=None if wheel_path is None else np.asarray(wheel_path, float),
+                   stations=list(data.get("stations", [])),
+                   achieved={k: v for k, v in data.items() if k not in known},
+                   duration=float(data.get("duration", 0.0)), energy=float(data.get("energy", 0.0)),
+                   soil_moved=float(data.get("soil_moved", 0.0)),
+                   lead=(float(data.get("lead_in", 0.0)), float(data.get("lead_out", 0.0))),
+                   direction=data.get("direction", "forward"), timing=dict(data.get("timing", {})))
+
 
 class TaskFailed(Exception):
     """A task that cannot be completed: ``status`` (infeasible, not-converged, ...) and a one-line message."""
