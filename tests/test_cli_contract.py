@@ -93,6 +93,16 @@ def test_too_heavy_load_names_the_load_and_the_largest_one_carried(capsys):
     assert main(PROFILE + ["--load", f"{1.05 * largest}"]) == 2
 
 
+def test_wheel_with_a_load_it_cannot_carry_prints_the_state_reached_and_exits_1(capsys):
+    # before: the unbalanced state was printed with a warning and exit 0, a success the model contradicts
+    assert main(["wheel", "--load", "1e5", "--slip", "0.3", "--json"]) == 1
+    cap = capsys.readouterr()
+    state = json.loads(cap.out)
+    assert state["Fz"] < 1e3 and cap.err.startswith("not carried: ") and cap.err.count("\n") == 1
+    assert main(["wheel", "--load", "10", "--slip", "0.3", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["Fz"] == pytest.approx(10.0, rel=1e-3)
+
+
 # -- item 4: the output place is checked before any work -------------------------------------------
 @pytest.fixture()
 def places(tmp_path):

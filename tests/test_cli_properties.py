@@ -162,7 +162,11 @@ def test_json_is_finite_everywhere_in_the_allowed_ranges(capsys, log_load, slip,
     common = ["--soil", soil, *given_, "--slip", repr(slip), "--slip-angle-deg", repr(angle), "--json"]
     common += ["--smooth", "--sharpness", repr(sharpness)] if sharpness else []
     status, out, err = run(capsys, ["wheel", "--model", model, *common])
-    assert status == 0, err
+    state = json.loads(out)
+    # a load the wheel cannot carry (Fz more than 5 % off) is printed and exits 1; any other state exits 0
+    carried = not use_load or abs(state["Fz"] - 10.0 ** log_load) <= 0.05 * 10.0 ** log_load
+    assert status == (0 if carried else 1), err
+    assert carried or err.startswith("not carried: ")
     assert all(math.isfinite(v) for v in json.loads(out).values())
     status, out, err = run(capsys, ["profile", *common])
     assert status in (0, 2), err  # 2: a load that sinks the wheel past the trench model's limit

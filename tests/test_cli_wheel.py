@@ -76,9 +76,9 @@ def test_bad_input_exits_2_with_one_line(capsys, argv, field):
     assert "Traceback" not in err
 
 
-def test_unbalanced_load_is_warned(capsys):
-    """A locked wheel in toyoura sand cannot carry 50 N below its axle: the CLI says so."""
-    assert main(["wheel", "--soil", "toyoura", "--load", "50", "--slip", "-1", "--json"]) == 0
+def test_unbalanced_load_is_not_carried(capsys):
+    """A locked wheel in toyoura sand cannot carry 50 N below its axle: the CLI says so and exits 1."""
+    assert main(["wheel", "--soil", "toyoura", "--load", "50", "--slip", "-1", "--json"]) == 1
     captured = capsys.readouterr()
-    assert "warning" in captured.err and "50 N" in captured.err
+    assert captured.err.startswith("not carried: ") and "50 N" in captured.err
     json.loads(captured.out)

@@ -27,8 +27,11 @@ _TABLE = {
     "bulldozing": ("frontal bulldozing", "N", 1.0),
 }
 
-#: Relative load mismatch above which the load is reported as not carried [-].
+#: Relative load mismatch above which the balance is reported as imprecise (a warning) [-].
 _LOAD_TOLERANCE = 0.01
+#: ... and above which the load is reported as not carried (exit 1) [-]: well above the ~2.4 % the
+#: smooth variant's closed-form sinkage iteration misses by at the lowest sharpness (docs/wheel.md).
+_NOT_CARRIED = 0.05
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -52,17 +55,23 @@ def run(args: argparse.Namespace) -> int:
         sinkage=args.sinkage, load=args.load, ops=ops, model=args.model, slip_sinkage=args.slip_sinkage,
     )
     values = {k: float(v) for k, v in out.items()}
-    if args.load is not None and not args.slip_sinkage and abs(values["Fz"] - args.load) > _LOAD_TOLERANCE * args.load:
-        print(f"warning: the sinkage iteration did not balance load = {args.load:g} N (Fz = {values['Fz']:.3g} N "
+    # A state whose Fz is not the load asked for is printed (it shows how far the wheel got) but is not a
+    # success: exit 1, as a solve that ends without success.
+    status = 0
+    miss = abs(values["Fz"] - args.load) / args.load if args.load is not None and not args.slip_sinkage else 0.0
+    if miss > _LOAD_TOLERANCE:
+        what = "not carried" if miss > _NOT_CARRIED else "warning"
+        print(f"{what}: the sinkage iteration did not balance load = {args.load:g} N (Fz = {values['Fz']:.3g} N "
               f"at sinkage {values['sinkage'] * 1e3:.3g} mm): at this slip the wheel may carry no such load "
               "below its axle (see docs/wheel.md)", file=sys.stderr)
+        status = 1 if miss > _NOT_CARRIED else 0
     if args.json:
         print(json.dumps(values))
-        return 0
+        return status
     variant = f"smooth, sharpness {ops.sharpness:g}" if ops.is_smooth else "exact"
     given = f"load {args.load:g} N" if args.load is not None else f"sinkage {args.sinkage * 1e3:g} mm"
     print(f"soil {args.soil}, wheel {args.wheel}, model {args.model} ({variant}); {given}, "
           f"slip ratio {args.slip:g}, slip angle {args.slip_angle_deg:g} deg")
     for key, (label, unit, scale) in _TABLE.items():
         print(f"  {label:<22} {values[key] * scale:>10.4g} {unit}")
-    return 0
+    return status
