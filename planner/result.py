@@ -74,6 +74,13 @@ class SolverStats:
     where the schedule comes from: "nlp", "grid-search" (the grid's schedule was
     better on the exact models) or "diagnosis" (the least violating constant of
     an infeasibility certificate).
+
+    ``iterations`` counts the IPOPT iterations of every run; it splits into
+    ``iterations_one_station`` (the anchor stations solved alone, cheap:
+    :mod:`planner.starts`), ``iterations_full`` (the full NLP from the starts,
+    or from a warm start) and ``iterations_refinement`` (the warm full-size
+    runs after it: exact back-off, sharpness continuation levels, the
+    refinement of the exact grid search's schedule). docs/solver.md.
     """
 
     iterations: int = 0
@@ -85,6 +92,9 @@ class SolverStats:
     grid_exact_objective: float = math.nan
     sharpness: float = math.nan
     schedule_source: str = "nlp"
+    iterations_one_station: int = 0
+    iterations_full: int = 0
+    iterations_refinement: int = 0
 
 
 @dataclass

@@ -82,12 +82,13 @@ class ScheduleSolver:
             if certificate is not None:
                 return self._infeasible(problem, certificate, runs, t0)
             runs += [_at(r, s0) for r in self._solve_from(problem, p, bnds, starts, anchored, progress, done=len(runs))]
-        iters, n_runs = sum(r["iter"] for r in runs), len(runs)
+        n_runs = len(runs)
+        one_station = sum(r["iter"] for r in runs if not r.get("full", True))
+        full = sum(r["iter"] for r in runs if r.get("full", True))
         best = _best([r for r in runs if r.get("full", True)])
         best, report, backoff_runs = self._back_off(problem, best)
         best, report, more_runs = self._continuation(problem, best, report, progress)
         more_runs = backoff_runs + more_runs
-        iters += sum(r["iter"] for r in more_runs)
         u = self.nlp.layout.schedule(best["x"])
         exact_objective = schedule_objective(problem, *u, exact=True)["objective"]
         grid = grid_search(problem)
@@ -96,12 +97,15 @@ class ScheduleSolver:
             best, report, exact_objective, source, runs_g = self._grid_candidates(problem, grid, best, report,
                                                                                   exact_objective)
             more_runs += runs_g
-            iters += sum(r["iter"] for r in runs_g)
             u = grid.u if source == "grid-search" else self.nlp.layout.schedule(best["x"])
-        stats = SolverStats(iterations=iters, return_status=best["status"], wall_time=time.perf_counter() - t0,
-                            objective=best["f"], multistart_runs=n_runs + len(more_runs),
-                            exact_objective=exact_objective, grid_exact_objective=grid.objective,
-                            sharpness=best["sharpness"] if source == "nlp" else math.nan, schedule_source=source)
+        refinement = sum(r["iter"] for r in more_runs)
+        stats = SolverStats(iterations=one_station + full + refinement, return_status=best["status"],
+                            wall_time=time.perf_counter() - t0, objective=best["f"],
+                            multistart_runs=n_runs + len(more_runs), exact_objective=exact_objective,
+                            grid_exact_objective=grid.objective,
+                            sharpness=best["sharpness"] if source == "nlp" else math.nan, schedule_source=source,
+                            iterations_one_station=one_station, iterations_full=full,
+                            iterations_refinement=refinement)
         status, msg = _classify(problem, best, report, rounds=len(backoff_runs))
         status, msg = _target_reached(problem, status, msg, report)
         if source == "grid-search":
@@ -252,7 +256,9 @@ class ScheduleSolver:
         stats = SolverStats(sum(r["iter"] for r in runs), runs[-1]["status"] if runs else "not-run",
                             time.perf_counter() - t0, math.nan, len(runs),
                             exact_objective=schedule_objective(problem, *u, exact=True)["objective"],
-                            grid_exact_objective=grid_search(problem).objective, schedule_source="diagnosis")
+                            grid_exact_objective=grid_search(problem).objective, schedule_source="diagnosis",
+                            iterations_one_station=sum(r["iter"] for r in runs if not r.get("full", True)),
+                            iterations_full=sum(r["iter"] for r in runs if r.get("full", True)))
         return assemble_result(problem, "infeasible", "; ".join(limits), u, verify(problem, *u), stats)
 
     def _verify(self, problem, x) -> VerificationReport:

@@ -3,8 +3,9 @@
 A coarse (s_t, beta_t, s_d) grid evaluated on the EXACT models scores every
 station (:func:`planner.evaluation.station_score`); a few anchor stations (one
 per distinct target, at most ``MAX_ANCHORS``) are solved alone as one-station
-NLPs from their best grid points (the multi-start against poor local minima);
-every station starts from the best anchor solution or the interpolation
+NLPs, the first from its best grid points (the multi-start against poor local
+minima), the later ones warm from the previous anchor's solution, with a grid
+seed only where another basin scores clearly better; every station starts from the best anchor solution or the interpolation
 between anchors. The coarse-grid schedules (:func:`grid_starts`) are the
 fallback. See docs/solver.md ("Starts").
 """
@@ -24,6 +25,9 @@ from planner.problem import Problem, Target
 MAX_ANCHORS = 5
 #: Iteration limit of the one-station anchor NLPs (they converge in ~10-30 when feasible).
 STATION_MAX_ITER = 150
+#: A later anchor re-runs a grid seed of another basin only if the grid point scores this much (relative)
+#: better on the exact models than the anchor's warm solution.
+BASIN_MARGIN = 0.1
 
 
 def _grid(iv, points, lo_cap=-np.inf, hi_cap=np.inf):
@@ -90,6 +94,33 @@ def anchor_problem(problem: Problem) -> Problem:
                                                               max_iter=min(sp.solver.max_iter, STATION_MAX_ITER)))
 
 
+def _basin_spread(grid: np.ndarray) -> float:
+    """Two steps of the grid's slip angles [rad] (a hair less): points this far apart lie in different basins."""
+    betas = np.unique(np.round(grid[1], 12))
+    return 2 * float(np.min(np.diff(betas))) - 1e-9 if betas.size > 1 else 0.0
+
+
+def _other_basins(sp: Problem, score: np.ndarray, grid: np.ndarray, warm: dict, lay: Layout, count: int,
+                  spread: float) -> list[int]:
+    """Grid points worth a cold one-station run besides the warm anchor solution ``warm``.
+
+    Of the ``count`` best spread points (:func:`_top_points`), those whose slip
+    angle lies at least ``spread`` from the warm solution's (another basin of the
+    trench model's regimes) and whose exact score beats the warm solution's by
+    more than BASIN_MARGIN (relative): the smooth optimum scores a little worse
+    on the exact models than grid points next to a regime switch in its own
+    basin, so "better at all" would keep nearly every seed.
+    """
+    top = _top_points(score, grid, count)
+    if not warm["ok"]:
+        return top
+    u = lay.schedule(warm["x"])
+    # scored as one-station problems, both (``score`` is the full problem's, in other units)
+    sc_all = station_score(sp, grid_evaluation(sp, np.hstack([u, grid[:, top]]), exact=True))[0]
+    sc, score = float(sc_all[0]), dict(zip(top, sc_all[1:]))
+    return [j for j in top if abs(grid[1, j] - u[1, 0]) >= spread and score[j] < sc - BASIN_MARGIN * abs(sc)]
+
+
 def _top_points(score: np.ndarray, grid: np.ndarray, count: int) -> list[int]:
     """Indices of the ``count`` best grid points, their slip angles at least two grid steps apart.
 
@@ -99,8 +130,7 @@ def _top_points(score: np.ndarray, grid: np.ndarray, count: int) -> list[int]:
     minimum. A point scoring exactly like the mirror image (beta -> -beta) of a
     chosen one (a symmetric target) counts as that one.
     """
-    betas = np.unique(np.round(grid[1], 12))
-    spread = 2 * float(np.min(np.diff(betas))) - 1e-9 if betas.size > 1 else 0.0
+    spread = _basin_spread(grid)
     out: list[int] = []
     for j in np.argsort(score):
         if len(out) >= count or not np.isfinite(score[j]):
@@ -125,24 +155,36 @@ def anchor_start(problem: Problem, grid: np.ndarray, ev: dict, station_nlp: NLP,
 
     Each anchor station is solved as a one-station NLP (``station_nlp``: one
     cached structure, a few milliseconds per run): the first from its
-    ``multistart`` best exact-grid points, the next ones from the previous
-    anchor's solution (the targets change gradually along a trench) and half
-    as many grid points. Every station then starts from whichever anchor
-    solution -- or their interpolation along the trench -- scores best there
-    on the exact models. Returns (start or None, the one-station runs).
+    ``multistart`` best exact-grid points; each later one warm from the
+    previous anchor's primal-dual solution (the targets change gradually along
+    a trench), plus a cold run from those of its ``multistart // 2`` best grid
+    points that lie in another slip-angle basin and score clearly better on the
+    exact models than the warm solution (:func:`_other_basins`: the guard
+    against a basin change along the trench). Every station then starts from
+    whichever anchor solution -- or their interpolation along the trench --
+    scores best there on the exact models. Returns (start or None, the
+    one-station runs).
     """
     score = station_score(problem, ev)
     anchors = _anchor_stations(problem)
     m = max(problem.solver.multistart, 1)
     runs, best = [], []
     lay = station_nlp.layout
+    spread = _basin_spread(grid)
     for k in anchors:
         sp = station_problem(problem, k)
         p, bnds = station_nlp.params(sp, tie_break=True), station_nlp.bounds(sp, {})
-        seeds = [grid[:, j:j + 1] for j in _top_points(score[k], grid, m if not best else max(m // 2, 1))]
-        if best:
-            seeds.insert(0, best[-1][1][:, None])
         cand = []
+        if best:
+            # warm from the previous anchor's primal-dual point: the targets change gradually
+            prev = best[-1][2]
+            r = station_nlp.run(prev["x"], p, bnds, station_nlp.warm_start(prev))
+            r["full"] = False
+            runs.append(r)
+            cand.append(r)
+            seeds = [grid[:, j:j + 1] for j in _other_basins(sp, score[k], grid, r, lay, max(m // 2, 1), spread)]
+        else:
+            seeds = [grid[:, j:j + 1] for j in _top_points(score[k], grid, m)]
         for u in seeds:
             r = station_nlp.run(initial_x(sp, lay, u), p, bnds)
             r["full"] = False
@@ -154,13 +196,14 @@ def anchor_start(problem: Problem, grid: np.ndarray, ev: dict, station_nlp: NLP,
             # regime switches, so the smooth best need not be the exact best.
             U_k = np.array([lay.schedule(r["x"])[:, 0] for r in ok]).T
             sc_k = station_score(sp, grid_evaluation(sp, U_k, exact=True))[0]
-            best.append((k, U_k[:, int(np.argmin(sc_k))]))
+            i = int(np.argmin(sc_k))
+            best.append((k, U_k[:, i], ok[i]))
     if progress:
         print(f"  anchors {anchors}: {len(runs)} one-station runs", file=sys.stderr, flush=True)
     if not best:
         return None, runs
-    xs = problem.x[[k for k, _ in best]]
-    U = np.array([u for _, u in best]).T                                # 3 x A
+    xs = problem.x[[k for k, _u, _r in best]]
+    U = np.array([u for _, u, _r in best]).T                                # 3 x A
     sc_a = station_score(problem, grid_evaluation(problem, U, exact=True))   # n x A
     choice = U[:, np.argmin(sc_a, axis=1)]
     if len(best) > 1:

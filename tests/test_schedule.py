@@ -253,3 +253,51 @@ def test_energy_tie_break_prices_energy_only_where_the_spec_does_not():
     assert energy_weight(p, True) == ENERGY_TIE_BREAK
     priced = dataclasses.replace(p, weights=Weights(energy=1e-3))
     assert energy_weight(priced, True) == energy_weight(priced, False) == 1e-3
+
+
+def test_a_later_anchor_runs_a_grid_seed_only_from_a_clearly_better_basin():
+    """planner.starts._other_basins: the warm anchor solution keeps its basin unless a grid point of
+    another slip-angle basin scores clearly better on the exact models (then that seed is re-run)."""
+    from planner.evaluation import grid_evaluation, station_score
+    from planner.starts import (BASIN_MARGIN, _basin_spread, _other_basins, _top_points, coarse_grid, initial_x,
+                                station_problem)
+
+    p = base_problem()
+    sp = station_problem(p, 0)
+    grid = coarse_grid(sp)
+    score = station_score(sp, grid_evaluation(sp, grid, exact=True))[0]
+    lay = ScheduleSolver(sp).nlp.layout
+    spread = _basin_spread(grid)
+    top = _top_points(score, grid, 2)
+    best = top[0]
+
+    def warm_at(j):
+        return {"ok": True, "x": initial_x(sp, lay, grid[:, j:j + 1])}
+
+    # sitting on the best grid point: no other basin beats it
+    assert _other_basins(sp, score, grid, warm_at(best), lay, 2, spread) == []
+    # sitting on a much worse point of another basin: the best point's basin is re-run
+    far = [j for j in np.argsort(score)[::-1] if np.isfinite(score[j]) and abs(grid[1, j] - grid[1, best]) >= spread
+           and score[j] > score[best] * (1 + 2 * BASIN_MARGIN) + 1e-3][0]
+    assert best in _other_basins(sp, score, grid, warm_at(far), lay, 2, spread)
+    # a failed warm run guards nothing: every seed is run
+    assert _other_basins(sp, score, grid, {"ok": False}, lay, 2, spread) == top
+
+
+def test_iterations_are_split_by_kind_of_run():
+    """solver.iterations = one-station anchor runs + full NLP from the starts + refinement runs; a
+    constant target's full run starts at its optimum, a ramp's does not; the split survives JSON."""
+    from planner.result import Result
+
+    x = tuple(np.linspace(0.0, 0.06, 7))
+    flat = solve(base_problem(stations=x, target=targets.depth_width_target(Y, x, depth=0.01, width=0.06)))
+    ramp = solve(base_problem(stations=x, target=targets.depth_ramp_target(Y, x, depth_start=0.004,
+                                                                            depth_end=0.013, width=0.06)))
+    for r in (flat, ramp):
+        st = r.solver
+        assert st.iterations == st.iterations_one_station + st.iterations_full + st.iterations_refinement
+        assert st.iterations_one_station > 0 and st.iterations_full > 0
+        back = Result.from_dict(json.loads(json.dumps(r.to_dict()))).solver
+        assert (back.iterations_one_station, back.iterations_full, back.iterations_refinement) == (
+            st.iterations_one_station, st.iterations_full, st.iterations_refinement)
+    assert flat.solver.iterations_full <= 2 < ramp.solver.iterations_full
