@@ -169,31 +169,51 @@ def ramp_problems(n: int) -> list[Problem]:
             dataclasses.replace(pr, name="depth-ramp, constant 12 mm", stations=x, target=const)]
 
 
-def run_ramp(n: int = 100) -> list[dict]:
-    """Ramp against constant target, same spec otherwise: cold solves of a built structure, back to back."""
-    out = []
-    for pr in ramp_problems(n):
-        solver = ScheduleSolver(pr)
+def run_ramp(n: int = 100, repeats: int = 1) -> list[dict]:
+    """Ramp against constant target, same spec otherwise: cold solves of a built structure, back to back.
+
+    ``repeats`` > 1 alternates ramp and constant solves that many times; each row keeps all its times
+    (the iteration counts are deterministic).
+    """
+    probs = ramp_problems(n)
+    solvers = [ScheduleSolver(pr) for pr in probs]
+    for pr, solver in zip(probs, solvers):
         solver.solve(pr)                        # warm-up
-        t0 = time.perf_counter()
-        res = solver.solve(pr)
-        t = time.perf_counter() - t0
-        out.append({"name": pr.name, "n": n, "t": t, "iters": res.solver.iterations, "status": res.status,
-                    "exact": res.solver.exact_objective, "sharpness": res.solver.sharpness})
-        print(f"{pr.name} x {n}: {t:.3f} s, {res.solver.iterations} iterations, exact objective "
-              f"{res.solver.exact_objective:.6g} ({res.status})", flush=True)
+    out = [{"name": pr.name, "n": n, "times": []} for pr in probs]
+    for _ in range(max(repeats, 1)):
+        for pr, solver, row in zip(probs, solvers, out):
+            t0 = time.perf_counter()
+            res = solver.solve(pr)
+            row["times"].append(time.perf_counter() - t0)
+            st = res.solver
+            row.update(t=min(row["times"]), iters=st.iterations, one_station=st.iterations_one_station,
+                       full=st.iterations_full, refinement=st.iterations_refinement, status=res.status,
+                       exact=st.exact_objective, sharpness=st.sharpness)
+            print(f"{pr.name} x {n}: {row['times'][-1]:.3f} s, {st.iterations} iterations ({st.iterations_one_station} "
+                  f"one-station + {st.iterations_full} full + {st.iterations_refinement} refinement), exact objective "
+                  f"{st.exact_objective:.6g} ({res.status})", flush=True)
     return out
+
+
+def ramp_ratios(rows: list[dict]) -> list[float]:
+    """Ramp / constant time of each back-to-back repetition."""
+    return [a / b for a, b in zip(rows[0]["times"], rows[1]["times"])]
 
 
 def markdown_ramp(rows: list[dict]) -> str:
     lines = ["### Ramp against constant target (problems/depth-ramp.yaml at "
              f"{rows[0]['n']} stations; cold solves back to back)", "",
-             "| target | status | time [s] | IPOPT iterations (all runs) | exact objective | sharpness returned |",
+             "| target | status | time [s] (repetitions) | IPOPT iterations: all (one-station + full + refinement) "
+             "| exact objective | sharpness returned |",
              "|---|---|---|---|---|---|"]
     for r in rows:
-        lines.append(f"| {r['name']} | {r['status']} | {r['t']:.3f} | {r['iters']} | {r['exact']:.6g} | "
-                     f"{r['sharpness']:g} |")
-    lines += ["", f"Ramp / constant time: {rows[0]['t'] / rows[1]['t']:.1f}x.", ""]
+        times = ", ".join(f"{t:.3f}" for t in r["times"])
+        lines.append(f"| {r['name']} | {r['status']} | {times} | {r['iters']} ({r['one_station']} + {r['full']} + "
+                     f"{r['refinement']}) | {r['exact']:.8g} | {r['sharpness']:g} |")
+    ratios = ", ".join(f"{q:.2f}x" for q in ramp_ratios(rows))
+    lines += ["", f"Ramp / constant time per repetition: {ratios}. One-station: the anchor stations solved alone "
+              "(cheap); full: the full NLP from the starts; refinement: back-off, sharpness continuation levels "
+              "and the grid search's refinement (warm, full-size).", ""]
     return "\n".join(lines)
 
 
@@ -347,11 +367,16 @@ def main(argv=None) -> int:
     ap.add_argument("--grid", type=int, nargs=3, default=(21, 19, 7), metavar=("S", "BETA", "SD"))
     ap.add_argument("--long", type=int, default=100, help="stations of the long solve")
     ap.add_argument("--growth", type=int, nargs="+", default=(10, 30, 100, 300, 1000), help="stations of the growth runs")
+    ap.add_argument("--ramp-repeats", type=int, default=3, help="back-to-back repetitions of the ramp comparison")
+    ap.add_argument("--ramp-only", action="store_true", help="only the ramp against constant target (printed)")
     ap.add_argument("--out", default=None, help="put the markdown table into this file (between markers)")
     a = ap.parse_args(argv)
+    if a.ramp_only:
+        print(markdown_ramp(run_ramp(a.long, a.ramp_repeats)))
+        return 0
     rows = run(a.stations, tuple(a.grid))
     long = [run_long(a.long, 0), run_long(a.long, 2)]
-    ramp = run_ramp(a.long)
+    ramp = run_ramp(a.long, a.ramp_repeats)
     opti = run_opti((a.stations, 30, a.long))
     growth = run_growth(tuple(a.growth))
     md = "\n".join([markdown(rows, long, a.stations, tuple(a.grid)), markdown_ramp(ramp), markdown_opti(opti),
