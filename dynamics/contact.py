@@ -140,24 +140,32 @@ def dynamic_sinkage(soil: Soil, wheel: Wheel, static_sinkage, slip_ratio, ops: O
 
 
 def sinkage_exponent(soil: Soil, slip_ratio, slip_angle, ops: Ops):
-    """n = n0 + n1 max(s, 0) + n2 max(-s, 0) + n3 (1 - cos beta) [-] (docs/wheel.md, "Sinkage exponent").
+    """n = n0 + n1 max(s, 0) + n2 max(cos beta - rho, 0) + n3 (1 - cos beta) [-] (docs/wheel.md, "Sinkage exponent").
 
     Ding, Gao, Deng, Iagnemma, J. Terramechanics 48(1), 2011: the exponent of
     the pressure-sinkage law grows with slip (soil under a slipping wheel is
     excavated and loosened, so it carries less at the same depth), n = n0 + n1 s.
     The seed paper's authors calibrate a separate braking coefficient n2 on
-    |s| (the header of data/wheel_testbed_trials.csv). The slip-angle term
-    n3 (1 - cos beta) is this package's extension: a wheel turning at the
-    speed of travel (s = 0) slips along its heading by v (1 - cos beta), the
-    heading slip ratio of Ishigami et al. (2007) at s = 0, so the soil under it
-    is loosened as under driving slip; the form is even and C-infinity in beta
-    (sin^2(beta) fitted the testbed trials worse, docs/wheel.md). A constant
+    |s| (the header of data/wheel_testbed_trials.csv). Braking is a slip
+    along the heading: its slip velocity there is v cos(beta) - r omega (the
+    heading component of the travel, as in Ishigami et al. 2007's slip ratio,
+    less the rim speed), here in units of the travel speed v, so the braking
+    term is n2 max(cos beta - rho, 0) with rho = r omega / v
+    (:func:`dynamics.kinematics.spin_ratio`): -s for braking at beta = 0
+    (the authors' n2 |s| exactly), fading as cos(beta) for a locked wheel and 0 at
+    90 deg, where a wheel dragged sideways does not brake along its heading
+    (the trials: a locked wheel sinks 34, 31, 19 and -5 mm deeper than at s = 0 at
+    beta = 0, 30, 60, 90 deg). The slip-angle term n3 (1 - cos beta) is this
+    package's extension: a wheel turning at the speed of travel (s = 0) slips
+    along its heading by v (1 - cos beta), the heading slip ratio of Ishigami
+    et al. (2007) at s = 0; the form is even and C-infinity in beta. A constant
     exponent (all coefficients 0) returns the float n0.
     """
     if not soil.exponent_varies:
         return soil.sinkage_exponent
+    heading_braking = ca.cos(slip_angle) - spin_ratio(slip_ratio, ops, floor=0.0)
     return (soil.sinkage_exponent + soil.exponent_driving * ops.relu(slip_ratio, SLIP_WIDTH)
-            + soil.exponent_braking * ops.relu(-slip_ratio, SLIP_WIDTH)
+            + soil.exponent_braking * ops.relu(heading_braking, SLIP_WIDTH)
             + soil.exponent_lateral * (1 - ca.cos(slip_angle)))
 
 

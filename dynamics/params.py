@@ -51,11 +51,17 @@ class Soil:
         slip-sinkage option is switched on.
     exponent_driving, exponent_braking, exponent_lateral : float
         n1, n2, n3 of the slip-dependent sinkage exponent
-        n = n0 + n1 max(s, 0) + n2 max(-s, 0) + n3 (1 - cos beta) [-], n0 =
+        n = n0 + n1 max(s, 0) + n2 max(cos beta - rho, 0) + n3 (1 - cos beta) [-]
+        (rho = r omega / v; the braking term is -s at beta = 0), n0 =
         ``sinkage_exponent`` (Ding et al., J. Terramechanics 48(1), 2011, for
         n1; the braking term as calibrated by the seed paper's authors; the
         lateral term is this package's extension to slip angle, see
         docs/wheel.md). All 0 (a constant exponent) unless a preset sets them.
+    modulus_lateral : float
+        a in the lateral softening of the pressure-sinkage modulus,
+        k exp(-a (1 - cos beta)) [-] (docs/wheel.md, "Lateral softening of the
+        modulus"; :func:`dynamics.stress.contact_modulus`). 0 (off) unless a
+        preset sets it.
     sideways_contact : bool
         Contact and bulldozing of a wheel whose travel turns sideways
         (docs/wheel.md, "Sideways contact"): the rear of the rim and of the
@@ -85,6 +91,7 @@ class Soil:
     exponent_driving: float = 0.0
     exponent_braking: float = 0.0
     exponent_lateral: float = 0.0
+    modulus_lateral: float = 0.0
     sideways_contact: bool = False
     name: str = "custom"
     source: str = ""
@@ -107,6 +114,7 @@ class Soil:
         check_range(f"{p}.exponent_driving", self.exponent_driving, -1, 1)
         check_range(f"{p}.exponent_braking", self.exponent_braking, -1, 1.5)
         check_range(f"{p}.exponent_lateral", self.exponent_lateral, -1, 1.5)
+        check_range(f"{p}.modulus_lateral", self.modulus_lateral, 0, 10)
         check_range(f"{p}.largest sinkage exponent n0 + max(n1, n2) + n3", self.largest_exponent,
                     0.2, MAX_EXPONENT)
 

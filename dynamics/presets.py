@@ -42,10 +42,13 @@ Soils
 ``testbed-calibrated``
     Fitted by ``trenchplan calibrate`` to the 108 trials of
     ``data/wheel_testbed_trials.csv`` (k10-testbed wheel, base testbed-sand,
-    sideways contact on; 12 parameters, 4 starts): phi 36.86 deg, c 0,
-    n0 1.506, k 10984 kN/m^(n+2), K_x 35.3 mm, K_y 34.1 mm, c1 0.495,
-    c2 -0.3 (its bound), lambda 0.066, n1 0.335, n2 0, n3 0.959 (the largest
-    exponent at its bound 2.8). The command, the fit report and the
+    sideways contact on; 9 parameters, 4 starts, all reaching the same
+    optimum): k 17048 kN/m^(n+2), K_x 58.7 mm, K_y 36.2 mm, c1 0.572,
+    c2 -0.3 (its bound), lambda 0.847, n1 0.346, n2 0.450 (braking along the
+    heading), lateral softening a 3.10. The soil's strength and density
+    (phi 29 deg, c 1 kPa, 1330 kg/m^3) and n0 1.46 are the authors'
+    calibration, not fitted, so the bulldozing terms (frontal and side face)
+    carry no fitted parameter. The command, the fit report and the
     cross-validation are in README.md ("Wheel model against the testbed
     trials").
 
@@ -111,12 +114,12 @@ SOILS: dict[str, Soil] = {
         "data/wheel_testbed_trials.csv (robomechanics/3d-terramechanics)",
     ),
     "testbed-calibrated": Soil.from_table(
-        phi_deg=36.86, c_kpa=0.0, n=1.50576, k_c_table=0.0, k_phi_table=10984.0, K=0.03532, K_y=0.03414,
-        density=1330.0, c1=0.4951, c2=-0.3, rebound_ratio=0.0656, exponent_driving=0.33536,
-        exponent_braking=0.0, exponent_lateral=0.95887, sideways_contact=True, name="testbed-calibrated",
+        phi_deg=29.0, c_kpa=1.0, n=1.46, k_c_table=0.0, k_phi_table=17048.0, K=0.05874, K_y=0.03619,
+        density=1330.0, c1=0.5718, c2=-0.3, rebound_ratio=0.8467, exponent_driving=0.34643,
+        exponent_braking=0.45047, modulus_lateral=3.1020, sideways_contact=True, name="testbed-calibrated",
         source="trenchplan calibrate data/wheel_testbed_trials.csv --wheel k10-testbed --soil testbed-sand "
-        "--fit k_phi,sinkage_exponent,friction_angle,cohesion,shear_modulus_x,shear_modulus_y,c1,c2,"
-        "rebound_ratio,exponent_driving,exponent_braking,exponent_lateral (rounded; README)",
+        "--fit k_phi,shear_modulus_x,shear_modulus_y,c1,c2,rebound_ratio,exponent_driving,exponent_braking,"
+        "modulus_lateral (rounded; phi, c, n0 and density are the authors' calibration; README)",
     ),
 }
 

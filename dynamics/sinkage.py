@@ -8,7 +8,7 @@ expression of (W, s, beta): C2 where Fz is, and usable inside an NLP.
 * Start: Bekker's sinkage of a rigid wheel (Bekker 1969; Wong, Theory of
   Ground Vehicles eq. 2.53 form),
   z = [3 W / ((3 - n) k_g b sqrt(2 r))]^(2 / (2 n + 1)),
-  k_g the grouser-blended pressure modulus (:mod:`dynamics.stress`).
+  k_g the grouser-blended (and laterally softened) modulus (:func:`dynamics.stress.contact_modulus`).
 * Newton in logarithms, g(l) = log Fz(e^l) - log W with l = log z0: Fz grows
   roughly like z0^(n + 1/2), so g is nearly linear in l and the iteration
   converges in a few steps from Bekker's estimate. Steps are clipped to
@@ -24,7 +24,7 @@ import casadi as ca
 
 from .branching import Ops
 from .params import Soil, Wheel
-from .stress import grouser_stress_factor, pressure_modulus
+from .stress import contact_modulus
 
 #: Floor of Fz inside the logarithm [N] (Fz <= 0 only far from a solution).
 FZ_FLOOR = 1e-9
@@ -36,13 +36,14 @@ MAX_LOG_STEP = 1.0
 MAX_SINKAGE_FRACTION = 1 - 1e-6
 
 
-def bekker_sinkage(soil: Soil, wheel: Wheel, load, exponent=None):
+def bekker_sinkage(soil: Soil, wheel: Wheel, load, exponent=None, slip_angle=0.0):
     """Bekker's rigid-wheel sinkage [m] under ``load`` [N] (start of the Newton iteration).
 
-    ``exponent``: n at the state (:func:`dynamics.contact.sinkage_exponent`); default n0.
+    ``exponent``: n at the state (:func:`dynamics.contact.sinkage_exponent`); default n0;
+    ``slip_angle`` [rad] for the lateral softening of the modulus (:func:`dynamics.stress.contact_modulus`).
     """
     n = soil.sinkage_exponent if exponent is None else exponent
-    k = pressure_modulus(soil, wheel) * grouser_stress_factor(soil, wheel, n)
+    k = contact_modulus(soil, wheel, n, slip_angle)
     scale = (3 - n) * k * wheel.width * math.sqrt(2 * wheel.radius)
     return (3 * load / scale) ** (2 / (2 * n + 1))
 

@@ -57,6 +57,35 @@ def pressure_modulus(soil: Soil, wheel: Wheel) -> float:
     return soil.k_c / wheel.width + soil.k_phi
 
 
+def lateral_modulus_factor(soil: Soil, slip_angle):
+    """exp(-a (1 - cos beta)) [-], a = soil.modulus_lateral: the soil's softening under sideways travel.
+
+    Multiplies the pressure-sinkage modulus k (docs/wheel.md, "Lateral softening
+    of the modulus"): the exponent n, and with it the shape of the stress
+    distribution, is unchanged; only its scale falls as the travel turns
+    sideways, log k linearly in 1 - cos beta (the heading slip of a wheel turning
+    at the speed of travel, Ishigami et al. 2007). Even and C-infinity in beta,
+    1 at beta = 0. a = 0 (every published preset) returns the float 1, so those
+    soils' expressions are unchanged.
+    """
+    a = soil.modulus_lateral
+    if isinstance(a, (int, float)) and a == 0:
+        return 1.0
+    return ca.exp(-a * (1 - ca.cos(slip_angle)))
+
+
+def contact_modulus(soil: Soil, wheel: Wheel, exponent=None, slip_angle=0.0):
+    """k f_g exp(-a (1 - cos beta)) [N/m^(n+2)]: the modulus of the normal stress at this state.
+
+    Bekker's k (:func:`pressure_modulus`), the grouser blend f_g at the
+    exponent n (:func:`grouser_stress_factor`) and the lateral softening
+    (:func:`lateral_modulus_factor`); shared by the stress and by Bekker's
+    sinkage estimate (:func:`dynamics.sinkage.bekker_sinkage`).
+    """
+    return (pressure_modulus(soil, wheel) * grouser_stress_factor(soil, wheel, exponent)
+            * lateral_modulus_factor(soil, slip_angle))
+
+
 def grouser_stress_factor(soil: Soil, wheel: Wheel, exponent=None) -> float:
     """mu (R / r)^n + (1 - mu) [-]: the grouser blend of the normal stress (module docstring).
 
@@ -100,7 +129,8 @@ def equivalent_angle(c: Contact, theta, ops: Ops):
 def normal_stress(soil: Soil, wheel: Wheel, c: Contact, theta, ops: Ops, *, rear: bool):
     """sigma(theta) [Pa], Wong-Reece front (``rear=False``) or rear region, grouser blend.
 
-    Front, theta_m <= theta <= theta_1: sigma = f_g k r^n (cos theta - cos theta_1)^n;
+    Front, theta_m <= theta <= theta_1: sigma = f_g k r^n (cos theta - cos theta_1)^n
+    (k times the lateral softening exp(-a (1 - cos beta)), :func:`contact_modulus`);
     rear, theta_2 <= theta < theta_m: the same at the equivalent angle theta_e.
     The caller knows the region (the quadrature and the fits are split at
     theta_m), so no branch on theta is needed.
@@ -108,7 +138,7 @@ def normal_stress(soil: Soil, wheel: Wheel, c: Contact, theta, ops: Ops, *, rear
     angle = equivalent_angle(c, theta, ops) if rear else theta
     x = ca.cos(angle) - ca.cos(c.theta_1)
     n = c.exponent
-    k = pressure_modulus(soil, wheel) * grouser_stress_factor(soil, wheel, n)
+    k = contact_modulus(soil, wheel, n, c.slip_angle)
     return k * wheel.radius ** n * bekker_power(x, n, ops)
 
 

@@ -110,6 +110,6 @@ def closed_form_state(soil: Soil, wheel: Wheel, sinkage, slip_ratio, slip_angle,
 
 def closed_form_sinkage(soil: Soil, wheel: Wheel, load, slip_ratio, slip_angle, ops: Ops):
     """Sinkage [m] with closed-form Fz = load [N]: Bekker's estimate + unrolled Newton steps."""
-    start = bekker_sinkage(soil, wheel, load, sinkage_exponent(soil, slip_ratio, slip_angle, ops))
+    start = bekker_sinkage(soil, wheel, load, sinkage_exponent(soil, slip_ratio, slip_angle, ops), slip_angle)
     return newton_sinkage(load_function(closed_form_state, soil, wheel, ops), wheel, load, slip_ratio, slip_angle,
                           start, CLOSED_FORM_NEWTON_STEPS, ops)

@@ -87,6 +87,7 @@ FIT_RANGES: dict[str, FitRange] = {
     "exponent_driving": FitRange(-0.5, 1.0),
     "exponent_braking": FitRange(0.0, 1.2),
     "exponent_lateral": FitRange(0.0, 1.2),
+    "modulus_lateral": FitRange(0.0, 8.0),
 }
 
 

@@ -130,6 +130,7 @@ class SoilSpec(_Model):
     exponent_driving: Real | None = None
     exponent_braking: Real | None = None
     exponent_lateral: Real | None = None
+    modulus_lateral: Real | None = None
     sideways_contact: Annotated[bool, Strict()] | None = None
     name: str | None = None
     source: str | None = None

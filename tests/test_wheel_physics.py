@@ -124,7 +124,9 @@ def test_slip_sinkage_option():
 
 @pytest.mark.parametrize("model", MODELS)
 def test_smooth_matches_exact_away_from_branch_points(model):
-    s, b, z = (a.ravel() for a in np.meshgrid([-0.7, -0.3, 0.3, 0.6, 0.9], np.radians([10, 45, 80]),
+    # s = -0.35, not -0.3: the testbed soils' braking exponent switches at rho = cos(beta) (0.7 against
+    # cos 45 deg = 0.707 would sit inside its blend)
+    s, b, z = (a.ravel() for a in np.meshgrid([-0.7, -0.35, 0.3, 0.6, 0.9], np.radians([10, 45, 80]),
                                                [0.003, 0.01, 0.025], indexing="ij"))
     for name, s_ in SOILS.items():
         ex = evaluate_wheel(s_, WHEEL, slip_ratio=s, slip_angle=b, sinkage=z, model=model)

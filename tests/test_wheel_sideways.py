@@ -141,3 +141,56 @@ def test_bulldozing_resists_the_travel(variant):
              "bulldozing": float(bulldozing_along_travel(B, S, 0.7, EXACT)[0])}
     assert float(lateral_force(state, 0.7)) == pytest.approx(0.0, abs=1e-12)
     assert -float(force_along_travel(state, 0.7)) == pytest.approx(B * np.cos(0.7) + S * np.sin(0.7), rel=1e-12)
+
+
+@pytest.mark.parametrize("variant", ["exact", "smooth"])
+def test_braking_exponent_acts_along_the_heading(variant):
+    """n2 max(cos beta - rho, 0): -s at beta = 0, n2 cos(beta) locked, no braking term at 90 deg."""
+    ops = EXACT if variant == "exact" else Ops.smooth(1000.0)
+    tol = 1e-12 if variant == "exact" else 5e-5  # relu(0) of the smooth variant: n2 (0.02 / 1000) log 2
+    base = SAND.replace(exponent_driving=0.0)
+    n = lambda s, deg: float(sinkage_exponent(base, s, np.radians(deg), ops))  # noqa: E731
+    for deg in (0, 30, 60):
+        assert n(-1.0, deg) == pytest.approx(1.46 + 0.74 * np.cos(np.radians(deg)), abs=tol)
+        assert n(-1.0, -deg) == n(-1.0, deg)  # even in beta
+    assert n(-0.5, 0) == pytest.approx(1.46 + 0.37, abs=tol)
+    for s in (-1.0, -0.5, 0.0, 0.5):
+        assert n(s, 90) == pytest.approx(1.46, abs=tol)  # a wheel dragged sideways does not brake along its heading
+    # continuous in beta up to 90 deg, and the braking term only shrinks as the travel turns sideways
+    locked = [n(-1.0, deg) for deg in np.linspace(0, 90, 91)]
+    assert np.all(np.diff(locked) <= 1e-12) and np.max(np.abs(np.diff(locked))) < 0.02
+
+
+def test_lateral_softening_is_off_for_the_published_presets():
+    from dynamics.stress import lateral_modulus_factor
+    for name, soil_ in SOILS.items():
+        if name.startswith("testbed"):
+            continue
+        assert soil_.modulus_lateral == 0 and lateral_modulus_factor(soil_, ca.SX.sym("b")) == 1.0
+
+
+@pytest.mark.parametrize("model", MODELS)
+def test_lateral_softening_scales_the_stress(model):
+    """k exp(-a (1 - cos beta)): without cohesion every stress, so Fz at a fixed sinkage, scales by the factor."""
+    frictional = SAND.replace(cohesion=0.0)
+    s = np.array([-1.0, -0.5, 0.0, 0.5, 0.9])
+    for deg in (0, 30, 60, 90, -60):
+        beta = np.radians(deg)
+        kw = dict(slip_ratio=s, slip_angle=beta, sinkage=0.03, model=model)
+        plain = evaluate_wheel(frictional, WHEEL, **kw)
+        soft = evaluate_wheel(frictional.replace(modulus_lateral=2.5), WHEEL, **kw)
+        factor = np.exp(-2.5 * (1 - np.cos(beta)))
+        np.testing.assert_allclose(soft["Fz"], factor * plain["Fz"], rtol=1e-10)
+        np.testing.assert_allclose(soft["torque"], factor * plain["torque"], rtol=1e-10)
+
+
+@pytest.mark.parametrize("model", MODELS)
+def test_lateral_softening_sinks_the_wheel_only_at_a_slip_angle(model):
+    kw = dict(slip_ratio=0.0, load=15.0, model=model)
+    z = lambda a, deg: float(evaluate_wheel(SAND.replace(modulus_lateral=a), WHEEL, slip_angle=np.radians(deg),  # noqa: E731
+                                            **kw)["sinkage"])
+    assert z(3.0, 0) == z(0.0, 0)
+    for deg in (30, 60):
+        depths = [z(a, deg) for a in (0.0, 1.0, 2.0, 3.0)]
+        assert np.all(np.diff(depths) > 0)
+        assert z(3.0, -deg) == pytest.approx(z(3.0, deg), rel=1e-12)
