@@ -38,6 +38,16 @@ MIN_SINKAGE = 1e-4
 #: that has not converged by then is not worth its cost (100-station lunar ramp: 300 iterations at
 #: sharpness 64 for 0.06 % of objective).
 LEVEL_MAX_ITER = 50
+#: A stepping-stone run (the first full run from the anchor start when a sharpness continuation
+#: follows, planner.schedule) may stop at the first iterate whose KKT error is below ROUGH_TOL and
+#: whose objective changed by less than ROUGH_OBJ_CHANGE (relative) in its last step (IPOPT's
+#: "acceptable" test, on one iterate): its last iterations would only settle what the warm levels move
+#: again. Such a stop counts only where the last step needed no Hessian regularisation (the reduced
+#: Hessian positive definite: near a minimum, not at a saddle or on a plateau -- k10-front passes one
+#: after 3 iterations); otherwise, and if the stepping stone stays the best schedule, it is solved on
+#: warm to ``solver.tol`` (docs/solver.md).
+ROUGH_TOL = 1e-3
+ROUGH_OBJ_CHANGE = 1e-5
 #: Energy price of the NLP [1/J] when the spec gives none (``weights.energy = 0``): a tie-break. Without
 #: it, and with the traction margin inactive, the driving slip s_d does not enter J (the driving wheels
 #: do not touch the trench): a shift of s_d along the whole trench is a flat direction in which IPOPT
@@ -208,6 +218,9 @@ class NLP:
         self.warm = ca.nlpsol("schedule_warm", "ipopt", nlp, warm)
         level = dict(warm, **{"ipopt.max_iter": min(warm["ipopt.max_iter"], LEVEL_MAX_ITER)})
         self.level = ca.nlpsol("schedule_level", "ipopt", nlp, level)
+        rough = dict(warm, **{"ipopt.acceptable_tol": max(ROUGH_TOL, warm["ipopt.tol"]), "ipopt.acceptable_iter": 1,
+                              "ipopt.acceptable_obj_change_tol": ROUGH_OBJ_CHANGE})
+        self.rough = ca.nlpsol("schedule_rough", "ipopt", nlp, rough)
 
     # -- numbers of one problem ---------------------------------------------
     def params(self, problem: Problem, sharpness: float | None = None, tie_break: bool = False) -> np.ndarray:
@@ -258,16 +271,18 @@ class NLP:
             ubg = np.concatenate([ubg, rate.ravel(order="F")])
         return lbx, ubx, lbg, ubg
 
-    def run(self, x0, p, bnds, warm: WarmStart | None = None, level: bool = False) -> dict:
+    def run(self, x0, p, bnds, warm: WarmStart | None = None, level: bool = False, rough: bool = False) -> dict:
         """One IPOPT run from x0 (clipped into the bounds); warm-start mode when ``warm`` has multipliers.
 
-        ``level``: a continuation level's warm run, at most LEVEL_MAX_ITER iterations.
+        ``level``: a continuation level's warm run, at most LEVEL_MAX_ITER iterations. ``rough``: a
+        warm stepping-stone run that may stop at ROUGH_TOL; the run's ``"rough"`` says it did (not
+        converged to tol), ``"convex"`` that its last step needed no Hessian regularisation.
         """
         lbx, ubx, lbg, ubg = bnds
         x0 = np.clip(x0, lbx, ubx)
         with interrupts.native_call():  # SIGINT inside IPOPT stops the program, not just this run
             if warm is not None and warm.lam_x is not None:
-                solver = self.level if level else self.warm
+                solver = self.rough if rough else self.level if level else self.warm
                 sol = solver(x0=x0, p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg,
                              lam_x0=np.asarray(warm.lam_x), lam_g0=np.asarray(warm.lam_g))
                 st = solver.stats()
@@ -277,11 +292,19 @@ class NLP:
         return {"x": np.asarray(sol["x"]).ravel(), "lam_x": np.asarray(sol["lam_x"]).ravel(),
                 "lam_g": np.asarray(sol["lam_g"]).ravel(), "f": float(sol["f"]),
                 "status": st["return_status"], "iter": int(st["iter_count"]),
-                "ok": st["return_status"] in _SUCCESS}
+                "ok": st["return_status"] in _SUCCESS,
+                "rough": rough and warm is not None and warm.lam_x is not None and st["return_status"] == _SUCCESS[1],
+                "convex": _last_step_unregularised(st)}
 
     def warm_start(self, run: dict) -> WarmStart:
         """The primal-dual point of a run, for a later warm start of this structure."""
         return WarmStart(list(run["x"]), list(run["lam_x"]), list(run["lam_g"]), self.key.tag)
+
+
+def _last_step_unregularised(stats: dict) -> bool:
+    """Whether IPOPT's last step needed no Hessian regularisation (False if the stats do not say)."""
+    sizes = stats.get("iterations", {}).get("regularization_size", [])
+    return len(sizes) > 0 and float(sizes[-1]) == 0.0
 
 
 @functools.lru_cache(maxsize=8)
@@ -402,6 +425,6 @@ def schedule_objective(problem: Problem, s_t, beta_t, s_d, *, exact: bool = Fals
     return {"objective": total, "profile": terms[0], "smoothness": terms[1], "energy": terms[2]}
 
 
-__all__ = ["Z_SCALE", "MIN_SINKAGE", "VARIABLES", "Layout", "StructureKey", "structure_key", "NLP", "build_nlp",
-           "nlp_options", "ipopt_options", "station_function", "smoothness", "objective_terms_function",
+__all__ = ["Z_SCALE", "MIN_SINKAGE", "ROUGH_TOL", "ROUGH_OBJ_CHANGE", "VARIABLES", "Layout", "StructureKey",
+           "structure_key", "NLP", "build_nlp", "nlp_options", "ipopt_options", "station_function", "smoothness", "objective_terms_function",
            "schedule_objective"]

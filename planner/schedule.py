@@ -81,14 +81,16 @@ class ScheduleSolver:
             runs += anchor_runs
             if certificate is not None:
                 return self._infeasible(problem, certificate, runs, t0)
-            runs += [_at(r, s0) for r in self._solve_from(problem, p, bnds, starts, anchored, progress, done=len(runs))]
+            runs += [_at(r, s0) for r in self._solve_from(problem, p, bnds, starts, anchored, progress, done=len(runs),
+                                                          rough=s0 < MAX_SHARPNESS)]
         n_runs = len(runs)
         one_station = sum(r["iter"] for r in runs if not r.get("full", True))
         full = sum(r["iter"] for r in runs if r.get("full", True))
         best = _best([r for r in runs if r.get("full", True)])
         best, report, backoff_runs = self._back_off(problem, best)
         best, report, more_runs = self._continuation(problem, best, report, progress)
-        more_runs = backoff_runs + more_runs
+        best, report, polish_runs = self._polish(problem, best, report, p)
+        more_runs = backoff_runs + more_runs + polish_runs
         u = self.nlp.layout.schedule(best["x"])
         exact_objective = schedule_objective(problem, *u, exact=True)["objective"]
         grid = grid_search(problem)
@@ -157,6 +159,21 @@ class ScheduleSolver:
             current = r
         return best, report, runs
 
+    def _polish(self, problem: Problem, best: dict, report: VerificationReport, p):
+        """A stepping-stone run (the rough first run) that stayed the best: re-solved warm to ``solver.tol``.
+
+        ``p``: the parameters it was solved with. The re-solve replaces it if IPOPT succeeds and the
+        exact verification does not get worse (passed stays passed). Returns (run, verification, runs).
+        """
+        if not best.get("rough"):
+            return best, report, []
+        r = _at(self.nlp.run(best["x"], p, self.nlp.bounds(problem, {}), self.nlp.warm_start(best)), best["sharpness"])
+        if r["ok"]:
+            rep = self._verify(problem, r["x"])
+            if rep.passed or not report.passed:
+                return r, rep, [r]
+        return best, report, [r]
+
     def _grid_candidates(self, problem: Problem, grid, best: dict, report: VerificationReport, exact_objective: float):
         """When the exact grid search beat the NLP: its schedule, and the NLP at MAX_SHARPNESS started there.
 
@@ -209,8 +226,13 @@ class ScheduleSolver:
         return starts, u0 is not None, anchor_runs, None
 
     def _solve_from(self, problem: Problem, p, bnds, starts: list[np.ndarray], anchored: bool,
-                    progress: bool, done: int = 0) -> list[dict]:
-        """Full NLP runs from the starts in turn, until one succeeds (``done``: runs before them, for progress)."""
+                    progress: bool, done: int = 0, rough: bool = False) -> list[dict]:
+        """Full NLP runs from the starts in turn, until one succeeds (``done``: runs before them, for progress).
+
+        ``rough``: the run from the anchor start is a stepping stone that may stop early near a
+        minimum (planner.nlp.ROUGH_TOL; a sharpness continuation follows, :meth:`_polish` finishes
+        it if it stays the best).
+        """
         runs = []
         for i, u in enumerate(starts):
             x0 = initial_x(problem, self.nlp.layout, u)
@@ -218,7 +240,14 @@ class ScheduleSolver:
                 # The anchor start is near-optimal: start IPOPT close to the barrier's end
                 # (warm-start mode, small mu) rather than pushing it into the interior.
                 near = WarmStart(list(x0), [0.0] * len(x0), [0.0] * len(bnds[2]), self.key.tag)
-                runs.append(self.nlp.run(x0, p, bnds, near))
+                r = self.nlp.run(x0, p, bnds, near, rough=rough)
+                if r["rough"] and not r["convex"]:
+                    # stopped where the Hessian needed regularisation (a saddle or a plateau, not
+                    # near a minimum): solve on from there to solver.tol
+                    done_iter = r["iter"]
+                    r = self.nlp.run(r["x"], p, bnds, self.nlp.warm_start(r))
+                    r["iter"] += done_iter
+                runs.append(r)
             else:
                 runs.append(self.nlp.run(x0, p, bnds))
             runs[-1]["full"] = True

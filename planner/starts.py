@@ -5,9 +5,10 @@ station (:func:`planner.evaluation.station_score`); a few anchor stations (one
 per distinct target, at most ``MAX_ANCHORS``) are solved alone as one-station
 NLPs, the first from its best grid points (the multi-start against poor local
 minima), the later ones warm from the previous anchor's solution, with a grid
-seed only where another basin scores clearly better; every station starts from the best anchor solution or the interpolation
-between anchors. The coarse-grid schedules (:func:`grid_starts`) are the
-fallback. See docs/solver.md ("Starts").
+seed only where another basin scores clearly better; every station starts
+from the best anchor solution or the interpolation between anchors. The
+coarse-grid schedules (:func:`grid_starts`) are the fallback. See
+docs/solver.md ("Starts").
 """
 
 from __future__ import annotations

@@ -301,3 +301,54 @@ def test_iterations_are_split_by_kind_of_run():
         assert (back.iterations_one_station, back.iterations_full, back.iterations_refinement) == (
             st.iterations_one_station, st.iterations_full, st.iterations_refinement)
     assert flat.solver.iterations_full <= 2 < ramp.solver.iterations_full
+
+
+def _small_ramp() -> Problem:
+    x = tuple(np.linspace(0.0, 0.06, 7))
+    return base_problem(stations=x, target=targets.depth_ramp_target(Y, x, depth_start=0.004, depth_end=0.013,
+                                                                     width=0.06))
+
+
+def _without_rough_runs(monkeypatch):
+    from planner.nlp import NLP
+
+    run = NLP.run
+    monkeypatch.setattr(NLP, "run", lambda self, *a, rough=False, **k: run(self, *a, **k))
+
+
+def test_the_rough_first_run_is_a_stepping_stone(monkeypatch):
+    """The first full run stops early (planner.nlp.ROUGH_TOL) when a continuation follows, and the
+    schedule returned is as good as without that stop: same exact objective to IPOPT's tolerance.
+    (Where the early stop sits at a saddle -- k10-front -- the convexity guard solves on; the
+    regression goldens hold that spec at 0.4344 against 0.4786 without the guard.)"""
+    p = _small_ramp()
+    rough = solve(p)
+    _without_rough_runs(monkeypatch)
+    full = solve(p)
+    assert rough.success and full.success
+    assert rough.solver.iterations_full < full.solver.iterations_full
+    assert rough.solver.return_status == "Solve_Succeeded"
+    assert rough.solver.exact_objective == pytest.approx(full.solver.exact_objective, rel=1e-6)
+
+
+def test_a_rough_run_that_stays_the_best_is_solved_to_tol(monkeypatch):
+    """Without a continuation level to replace it, the stepping stone is re-solved warm to solver.tol:
+    IPOPT's status is a full success and the objective the converged run's."""
+    monkeypatch.setattr(ScheduleSolver, "_continuation",
+                        lambda self, problem, best, report, progress: (best, report, []))
+    p = _small_ramp()
+    rough = solve(p)
+    _without_rough_runs(monkeypatch)
+    full = solve(p)
+    assert rough.solver.return_status == full.solver.return_status == "Solve_Succeeded"
+    assert rough.solver.iterations_refinement > 0 == full.solver.iterations_refinement
+    assert rough.solver.objective == pytest.approx(full.solver.objective, rel=1e-6)
+    assert rough.solver.exact_objective == pytest.approx(full.solver.exact_objective, rel=1e-6)
+
+
+def test_the_convexity_guard_reads_ipopts_last_regularisation():
+    from planner.nlp import _last_step_unregularised
+
+    assert _last_step_unregularised({"iterations": {"regularization_size": [0.0, 100.0, 0.0]}})
+    assert not _last_step_unregularised({"iterations": {"regularization_size": [0.0, 0.0, 364088.9]}})
+    assert not _last_step_unregularised({})
