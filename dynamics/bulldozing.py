@@ -41,7 +41,7 @@ import math
 
 import casadi as ca
 
-from .contact import SLIP_ANGLE_WIDTH, Contact
+from .contact import Contact, abs_sin
 from .params import Soil, Wheel
 
 
@@ -104,12 +104,7 @@ def bulldozing_along_travel(frontal, side_face, slip_angle, ops):
     slope at beta = 0, w = SLIP_ANGLE_WIDTH / sharpness).
     """
     sb, cb = ca.sin(slip_angle), ca.cos(slip_angle)
-    if ops.is_smooth:
-        w = SLIP_ANGLE_WIDTH / ops.sharpness
-        abs_sb = sb * sb / ca.sqrt(sb * sb + w * w)
-    else:
-        abs_sb = ca.fabs(sb)
-    total = frontal * cb + side_face * abs_sb
+    total = frontal * cb + side_face * abs_sin(slip_angle, ops)
     return total * cb, total * sb
 
 

@@ -53,6 +53,12 @@ class Contact:
         R = r + h_g [m], where the grouser tips shear the soil.
     exponent : float or expr
         Sinkage exponent n at this slip (:func:`sinkage_exponent`) [-].
+    crossing_length : float
+        l [m], the width a soil element crosses sideways under the rim (the
+        wheel's width b) with ``soil.side_crossing``; 0 (no crossing-time limit)
+        otherwise (:func:`dynamics.stress.shear_displacement`).
+    abs_sin_slip_angle : expr
+        |sin beta| [-] (:func:`abs_sin`, smooth in the smooth variant).
     """
 
     sinkage: object
@@ -63,6 +69,8 @@ class Contact:
     slip_angle: object
     shear_radius: float
     exponent: object
+    crossing_length: float = 0.0
+    abs_sin_slip_angle: object = 0.0
 
 
 def shear_radius(wheel: Wheel) -> float:
@@ -84,6 +92,20 @@ def entry_angle(wheel: Wheel, sinkage):
     return _acos_one_minus(1.0, sinkage, wheel.radius)
 
 
+def abs_sin(slip_angle, ops: Ops | None):
+    """|sin beta| [-]; x^2 / sqrt(x^2 + w^2) in the smooth variant (w = SLIP_ANGLE_WIDTH / sharpness).
+
+    The smooth form is exactly 0 with zero slope at beta = 0 (so nothing
+    built on it changes a wheel at beta = 0), with relative error w^2 / (2 x^2):
+    within 1 % from beta = 10 deg at sharpness 1.
+    """
+    sb = ca.sin(slip_angle)
+    if ops is not None and ops.is_smooth:
+        w = SLIP_ANGLE_WIDTH / ops.sharpness
+        return sb * sb / ca.sqrt(sb * sb + w * w)
+    return ca.fabs(sb)
+
+
 def exit_angle(soil: Soil, wheel: Wheel, sinkage, slip_angle=0.0, ops: Ops | None = None):
     """theta_2 = -acos(1 - lambda z0 / r) [rad], lambda = soil.rebound_ratio.
 
@@ -102,12 +124,7 @@ def exit_angle(soil: Soil, wheel: Wheel, sinkage, slip_angle=0.0, ops: Ops | Non
     if soil.sideways_contact:
         sb = ca.sin(slip_angle)
         if fixed and lam == 0:
-            if ops is not None and ops.is_smooth:
-                # |x| ~ x^2 / sqrt(x^2 + w^2): 0 with zero slope at 0, relative error w^2 / (2 x^2)
-                w = SLIP_ANGLE_WIDTH / ops.sharpness
-                root = sb * sb / ca.sqrt(sb * sb + w * w)
-            else:
-                root = ca.fabs(sb)
+            root = abs_sin(slip_angle, ops)
         else:
             root = ca.sqrt(lam + (1 - lam) * sb * sb)
         return -2 * ca.asin(ca.fmin(root * ca.sqrt(sinkage / (2 * wheel.radius)), 1.0))
@@ -183,4 +200,6 @@ def contact(soil: Soil, wheel: Wheel, sinkage, slip_ratio, slip_angle, ops: Ops)
         slip_angle=slip_angle,
         shear_radius=shear_radius(wheel),
         exponent=sinkage_exponent(soil, slip_ratio, slip_angle, ops),
+        crossing_length=wheel.width if soil.side_crossing else 0.0,
+        abs_sin_slip_angle=abs_sin(slip_angle, ops),
     )

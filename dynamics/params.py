@@ -62,6 +62,12 @@ class Soil:
         k exp(-a (1 - cos beta)) [-] (docs/wheel.md, "Lateral softening of the
         modulus"; :func:`dynamics.stress.contact_modulus`). 0 (off) unless a
         preset sets it.
+    side_crossing : bool
+        Crossing-time limit of the rim's shear travel along the heading
+        (docs/wheel.md, "Crossing-time limit"; :func:`dynamics.stress.rim_travel`):
+        at a slip angle a soil element leaves the rim sideways after crossing
+        the wheel's width, so the rim shears it along the heading for at most
+        that time. False (the classical kinematics) for the published presets.
     sideways_contact : bool
         Contact and bulldozing of a wheel whose travel turns sideways
         (docs/wheel.md, "Sideways contact"): the rear of the rim and of the
@@ -92,6 +98,7 @@ class Soil:
     exponent_braking: float = 0.0
     exponent_lateral: float = 0.0
     modulus_lateral: float = 0.0
+    side_crossing: bool = False
     sideways_contact: bool = False
     name: str = "custom"
     source: str = ""

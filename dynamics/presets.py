@@ -38,14 +38,15 @@ Soils
     K 0.021 m (both directions), density 1330 kg/m^3. Where the model cannot
     take it: the authors tuned the peak-stress angle per slip angle (values
     not given; Ishigami's c1 0.4, c2 0.15 are used), and their 3-D model's
-    contact geometry is approximated by ``sideways_contact`` (on).
+    contact geometry is approximated by ``sideways_contact`` and
+    ``side_crossing`` (on).
 ``testbed-calibrated``
     Fitted by ``trenchplan calibrate`` to the 108 trials of
     ``data/wheel_testbed_trials.csv`` (k10-testbed wheel, base testbed-sand,
-    sideways contact on; 9 parameters, 4 starts, all reaching the same
-    optimum): k 17048 kN/m^(n+2), K_x 58.7 mm, K_y 36.2 mm, c1 0.572,
-    c2 -0.3 (its bound), lambda 0.847, n1 0.346, n2 0.450 (braking along the
-    heading), lateral softening a 3.10. The soil's strength and density
+    sideways contact and crossing-time limit on; 9 parameters, 4 starts, all
+    reaching the same optimum): k 10427 kN/m^(n+2), K_x 53.2 mm, K_y 37.7 mm,
+    c1 0.296, c2 -0.3 (its bound), lambda 0.425, n1 0.219, n2 0.616 (braking
+    along the heading), lateral softening a 3.29. The soil's strength and density
     (phi 29 deg, c 1 kPa, 1330 kg/m^3) and n0 1.46 are the authors'
     calibration, not fitted, so the bulldozing terms (frontal and side face)
     carry no fitted parameter. The command, the fit report and the
@@ -109,14 +110,16 @@ SOILS: dict[str, Soil] = {
     ),
     "testbed-sand": Soil.from_table(
         phi_deg=29.0, c_kpa=1.0, n=1.46, k_c_table=0.0, k_phi_table=8000.0, K=0.021,
-        density=1330.0, exponent_driving=0.01, exponent_braking=0.74, sideways_contact=True, name="testbed-sand",
+        density=1330.0, exponent_driving=0.01, exponent_braking=0.74, sideways_contact=True, side_crossing=True,
+        name="testbed-sand",
         source="the seed paper's authors' calibration of their testbed sand, header of "
         "data/wheel_testbed_trials.csv (robomechanics/3d-terramechanics)",
     ),
     "testbed-calibrated": Soil.from_table(
-        phi_deg=29.0, c_kpa=1.0, n=1.46, k_c_table=0.0, k_phi_table=17048.0, K=0.05874, K_y=0.03619,
-        density=1330.0, c1=0.5718, c2=-0.3, rebound_ratio=0.8467, exponent_driving=0.34643,
-        exponent_braking=0.45047, modulus_lateral=3.1020, sideways_contact=True, name="testbed-calibrated",
+        phi_deg=29.0, c_kpa=1.0, n=1.46, k_c_table=0.0, k_phi_table=10427.0, K=0.05319, K_y=0.03767,
+        density=1330.0, c1=0.2961, c2=-0.3, rebound_ratio=0.4248, exponent_driving=0.21902,
+        exponent_braking=0.61621, modulus_lateral=3.2937, sideways_contact=True, side_crossing=True,
+        name="testbed-calibrated",
         source="trenchplan calibrate data/wheel_testbed_trials.csv --wheel k10-testbed --soil testbed-sand "
         "--fit k_phi,shear_modulus_x,shear_modulus_y,c1,c2,rebound_ratio,exponent_driving,exponent_braking,"
         "modulus_lateral (rounded; phi, c, n0 and density are the authors' calibration; README)",

@@ -142,10 +142,33 @@ def normal_stress(soil: Soil, wheel: Wheel, c: Contact, theta, ops: Ops, *, rear
     return k * wheel.radius ** n * bekker_power(x, n, ops)
 
 
+def rim_travel(c: Contact, theta):
+    """The rim's shear travel along the heading [m] in j_x: R (theta_1 - theta), crossing-time limited.
+
+    Classically (Wong & Reece 1967) the rim has moved R (theta_1 - theta) =
+    r omega t past a soil element since the entry angle passed it, t =
+    (theta_1 - theta) / omega. At a slip angle the element leaves the rim
+    sideways after crossing its width l = b, in t_c = l / (v |sin beta|), so the
+    rim shears it at most r omega t_c = rho l / |sin beta| (docs/wheel.md,
+    "Crossing-time limit"). The two limits are combined harmonically,
+    a b / (a + b) with a = R (theta_1 - theta), b = rho l / |sin beta|, written
+    a rho l / (rho l + a |sin beta|): smooth, equal to a at beta = 0, to rho l
+    at 90 deg for a slowly turning wheel (0 for a locked one: a wheel dragged
+    sideways without spinning does not shear the soil along its heading).
+    With ``Contact.crossing_length`` 0 (every published preset) it is the
+    classical a, the same expression.
+    """
+    a = c.shear_radius * (c.theta_1 - theta)
+    if c.crossing_length == 0:
+        return a
+    rl = c.spin_ratio * c.crossing_length
+    return a * rl / (rl + a * c.abs_sin_slip_angle)
+
+
 def shear_displacement(c: Contact, theta):
     """(j_x, j_y) [m] at theta: longitudinal and lateral, convention of the module docstring."""
     R = c.shear_radius
-    jx = R * ((c.theta_1 - theta) - ca.cos(c.slip_angle) * (ca.sin(c.theta_1) - ca.sin(theta)) / c.spin_ratio)
+    jx = rim_travel(c, theta) - R * ca.cos(c.slip_angle) * (ca.sin(c.theta_1) - ca.sin(theta)) / c.spin_ratio
     jy = R * ca.sin(c.slip_angle) * (c.theta_1 - theta) / c.spin_ratio
     return jx, jy
 

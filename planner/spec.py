@@ -132,6 +132,7 @@ class SoilSpec(_Model):
     exponent_lateral: Real | None = None
     modulus_lateral: Real | None = None
     sideways_contact: Annotated[bool, Strict()] | None = None
+    side_crossing: Annotated[bool, Strict()] | None = None
     name: str | None = None
     source: str | None = None
 

@@ -194,3 +194,49 @@ def test_lateral_softening_sinks_the_wheel_only_at_a_slip_angle(model):
         depths = [z(a, deg) for a in (0.0, 1.0, 2.0, 3.0)]
         assert np.all(np.diff(depths) > 0)
         assert z(3.0, -deg) == pytest.approx(z(3.0, deg), rel=1e-12)
+
+
+def test_crossing_time_limit_is_off_for_the_published_presets():
+    for name, soil_ in SOILS.items():
+        c = contact(soil_, WHEEL, 0.02, 0.3, 0.5, EXACT)
+        assert c.crossing_length == (WHEEL.width if name.startswith("testbed") else 0.0), name
+
+
+@pytest.mark.parametrize("model", MODELS)
+def test_crossing_time_limit_changes_nothing_without_slip_angle(model):
+    kw = dict(slip_ratio=np.linspace(-1, 0.9, 7), slip_angle=0.0, sinkage=0.03, model=model)
+    on = evaluate_wheel(SAND, WHEEL, **kw)
+    off = evaluate_wheel(SAND.replace(side_crossing=False), WHEEL, **kw)
+    for k in off:
+        np.testing.assert_allclose(on[k], off[k], rtol=1e-12, atol=1e-12)
+
+
+@pytest.mark.parametrize("variant", ["exact", "smooth"])
+def test_rim_travel_is_the_lesser_of_rolling_and_crossing(variant):
+    from dynamics.stress import rim_travel
+    ops = EXACT if variant == "exact" else Ops.smooth(1.0)
+    R = WHEEL.radius + WHEEL.grouser_height
+    for s in (-1.0, -0.5, 0.0, 0.5, 0.9):
+        for deg in (20, 45, 90):
+            c = contact(SAND, WHEEL, 0.04, s, np.radians(deg), ops)
+            theta = np.linspace(float(c.theta_2), float(c.theta_1), 9)
+            rim = np.array([float(rim_travel(c, t)) for t in theta])
+            rolling = R * (float(c.theta_1) - theta)
+            crossing = float(c.spin_ratio) * WHEEL.width / float(c.abs_sin_slip_angle)
+            assert np.all(rim <= np.minimum(rolling, crossing) * (1 + 1e-12) + 1e-15)
+            assert np.all(rim >= 0.5 * np.minimum(rolling, crossing) - 1e-15)  # the harmonic mean of the two
+
+
+@pytest.mark.parametrize("model", MODELS)
+def test_a_wheel_dragged_sideways_shears_along_its_heading_only_as_it_spins(model):
+    """At 90 deg the heading shear comes from r omega over the crossing time: none when locked, rising with spin."""
+    s = np.array([-1.0, -0.7, -0.5, 0.0, 0.5, 0.9])
+    kw = dict(slip_ratio=s, slip_angle=np.pi / 2, sinkage=0.05, model=model)
+    sand = SAND.replace(c2=0.0, exponent_driving=0.0)  # at 90 deg only the spin then depends on s
+    on = evaluate_wheel(sand, WHEEL, **kw)
+    off = evaluate_wheel(sand.replace(side_crossing=False), WHEEL, **kw)
+    # locked: no shear along the heading (up to the spin-ratio floor 1e-3: rho l = 0.05 mm of travel)
+    assert abs(float(on["torque"][0])) < 0.01 * float(off["torque"][0])
+    assert np.all(np.diff(on["Fx"]) > 0) and np.all(np.diff(on["torque"]) > 0)
+    assert np.all(on["torque"] < off["torque"])  # classically the rim shears as if rolling, whatever the spin
+    np.testing.assert_allclose(on["Fy"], off["Fy"], rtol=1e-12)  # the lateral kinematics is untouched
