@@ -168,7 +168,11 @@ def rim_travel(c: Contact, theta):
 def shear_displacement(c: Contact, theta):
     """(j_x, j_y) [m] at theta: longitudinal and lateral, convention of the module docstring."""
     R = c.shear_radius
-    jx = rim_travel(c, theta) - R * ca.cos(c.slip_angle) * (ca.sin(c.theta_1) - ca.sin(theta)) / c.spin_ratio
+    ground = ca.cos(c.slip_angle) * (ca.sin(c.theta_1) - ca.sin(theta)) / c.spin_ratio
+    if c.crossing_length == 0:
+        jx = R * ((c.theta_1 - theta) - ground)  # classical; the same floating-point expression as ever
+    else:
+        jx = rim_travel(c, theta) - R * ground
     jy = R * ca.sin(c.slip_angle) * (c.theta_1 - theta) / c.spin_ratio
     return jx, jy
 
