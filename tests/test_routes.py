@@ -266,3 +266,32 @@ def test_top_view_draws_the_obstacles_and_the_route():
     assert len(circles) == 1 and circles[0].center == (1.0, 0.7)
     lines = [ln for ln in ax.lines if len(ln.get_xdata()) == len(plan.path)]
     assert len(lines) == 1 and np.allclose(lines[0].get_xdata(), plan.path[:, 0])
+
+
+def reverse_length(plan) -> float:
+    """Metres of the route driven backwards (steps against the heading), from its poses."""
+    d = np.diff(plan.path[:, :2], axis=0)
+    along = np.cos(plan.path[:-1, 2]) * d[:, 0] + np.sin(plan.path[:-1, 2]) * d[:, 1]
+    return float(np.linalg.norm(d, axis=1)[along < 0].sum())
+
+
+def test_a_price_on_reversing_gives_routes_that_back_up_less():
+    # a goal 0.6 m behind the rover, same heading: backing straight up is the shortest route
+    site = Site((0.0, 2.0), (0.0, 2.0))
+    keep = KeepOut.flat(site.x_range, site.y_range, 0.01)
+    plans = {c: plan_route(site, keep, ROVER, SOIL, (1.3, 1.0, 0.0), (0.7, 1.0, 0.0), reverse_cost=c,
+                           **{**FAST, "runs": 2}) for c in (1.0, 10.0)}
+    assert all(p.ok for p in plans.values()), [p.message for p in plans.values()]
+    assert reverse_length(plans[1.0]) > 0.5  # straight back
+    assert reverse_length(plans[10.0]) < 0.5 * reverse_length(plans[1.0])
+    assert plans[10.0].length > plans[1.0].length  # it pays in distance for driving forwards
+    with pytest.raises(ValueError, match="reverse_cost"):
+        plan_route(site, keep, ROVER, SOIL, (1.3, 1.0, 0.0), (0.7, 1.0, 0.0), reverse_cost=0.5, **FAST)
+
+
+def test_route_cost_weighs_reverse_pieces_only():
+    from planner.routes.shorten import route_cost
+
+    pieces = [(1, 0.0, 0.3), (-1, 5.0, 0.2), (1, -5.0, 0.1)]
+    assert route_cost(pieces) == pytest.approx(0.6)
+    assert route_cost(pieces, 3.0) == pytest.approx(0.3 + 0.6 + 0.1)

@@ -231,6 +231,7 @@ def test_the_shipped_ramp_reaches_its_target(tmp_path):
     ({"task": "trench"}, "task = 'trench': allowed cable_burial, ramp"),
     ({"cable": {"route": [[0, 0]]}}, "cable.route = [[0, 0]]: need at least 2 points"),
     ({"routes": {"planner": "SST"}}, "routes.planner = 'SST': allowed RRT, EST or KPIECE1"),
+    ({"routes": {"reverse_cost": 0.5}}, "routes.reverse_cost = 0.5: allowed [1, 100]"),
     ({"cable": {"trench_width": 0.005}}, "cable.trench_width = 0.005: allowed (cable.diameter, 1] m"),
     ({"cable": {"route": [[0, 0], [2.5, 0]]}}, "cable.route[1] = [2.5, 0]: allowed inside the site"),
 ])

@@ -46,7 +46,7 @@ from dynamics.rover import WHEEL_POSITIONS
 from .keepout import KeepOut
 from .propagate import TerrainRover, wrap_angle
 from .result import RoutePlan
-from .shorten import curve_space, merge, rs_connect, shortcut
+from .shorten import Connector, merge, route_cost, shortcut
 from .site import Site
 from .traction import traction_table
 from .validity import RouteChecker
@@ -116,7 +116,7 @@ def _goal_region(ob, si, goal, tol_pos: float, tol_yaw: float, connect):
 def _ompl_run(is_valid, terrain: TerrainRover, site: Site, start, goal, *, tol, planner: str,
               ompl_seed: int, time_limit: float, max_speed: float, max_curvature: float,
               resolution: float, max_control_steps: int, connect_radius: float, max_checks: int | None,
-              reverse: bool):
+              reverse: bool, reverse_cost: float = 1.0):
     """One seeded OMPL search; the raw route as pieces (gear, curvature, length), or None; and its time [s]."""
     from ompl import base as ob, control as oc, util as ou
 
@@ -163,14 +163,13 @@ def _ompl_run(is_valid, terrain: TerrainRover, site: Site, start, goal, *, tol, 
     s0.setY(start[1])
     s0.setYaw(start[2])
     ss.setStartState(s0)
-    rs = curve_space(ob, max_curvature, reverse)
-    scratch = (rs.allocState(), rs.allocState(), rs.allocState())
+    connector = Connector(ob, max_curvature=max_curvature, reverse=reverse, resolution=resolution,
+                          reverse_cost=reverse_cost)
 
     def connect(pose):
         if math.hypot(pose[0] - goal[0], pose[1] - goal[1]) > connect_radius:
             return None
-        return rs_connect(rs, is_valid, pose, goal, max_curvature=max_curvature,
-                          resolution=resolution, scratch=scratch)
+        return connector(is_valid, pose, goal)
 
     region = _goal_region(ob, si, goal, *tol, connect if connect_radius > 0 else None)
     ss.setGoal(region)
@@ -245,7 +244,7 @@ def plan_route(site: Site, keepout: KeepOut, rover: Rover, soil: Soil, start, go
                traction_margin: float = 0.0, objective: str = "length", max_speed: float = 0.1,
                max_curvature: float = 5.0, resolution: float = 0.005, max_control_steps: int = 40,
                shortcut_iterations: int = 100, connect_radius: float = 0.4,
-               max_checks: int | None = None, reverse: bool = True) -> RoutePlan:
+               max_checks: int | None = None, reverse: bool = True, reverse_cost: float = 1.0) -> RoutePlan:
     """Plan a transit from ``start`` to ``goal`` (poses (x m, y m, yaw rad)); see the module doc.
 
     Parameters
@@ -274,7 +273,8 @@ def plan_route(site: Site, keepout: KeepOut, rover: Rover, soil: Soil, start, go
     traction_margin : float
         Least net traction margin [N] a pose needs on its slope (both directions).
     objective : "length" or "duration"
-        What the best of the runs minimises.
+        What the best of the runs minimises (each reverse metre or second counted
+        ``reverse_cost`` times).
     max_speed : float
         Largest rim speed r omega [m/s].
     max_curvature : float
@@ -297,6 +297,10 @@ def plan_route(site: Site, keepout: KeepOut, rover: Rover, soil: Soil, start, go
         Allow driving backwards (Reeds-Shepp curves). False: forward only (Dubins
         curves), routes without cusps, but it needs room to turn: in the tests'
         2 x 1.4 m sites with a trench, forward-only searches often find nothing.
+    reverse_cost : float
+        In [1, 100]: a reverse metre (second) counts this many forward ones, in the choice of
+        the best run and in the shortcuts (a rover backs up blind of its front cameras);
+        1: length (duration) alone.
 
     Returns
     -------
@@ -327,6 +331,7 @@ def plan_route(site: Site, keepout: KeepOut, rover: Rover, soil: Soil, start, go
     if max_checks is not None:
         check_range("max_checks", max_checks, 1, None)
     check_range("traction_margin", traction_margin, unit="N")
+    check_range("reverse_cost", reverse_cost, 1.0, 100.0)
     start, goal = _check_pose("start", start), _check_pose("goal", goal)
     (mxl, mxh), (myl, myh) = keepout.height_map.bounds
     if not (mxl <= site.x_range[0] and site.x_range[1] <= mxh):
@@ -366,7 +371,8 @@ def plan_route(site: Site, keepout: KeepOut, rover: Rover, soil: Soil, start, go
                                  ompl_seed=1 + 1000 * seed + run, time_limit=time_limit,
                                  max_speed=max_speed, max_curvature=max_curvature,
                                  resolution=resolution, max_control_steps=max_control_steps,
-                                 connect_radius=connect_radius, max_checks=max_checks, reverse=reverse)
+                                 connect_radius=connect_radius, max_checks=max_checks, reverse=reverse,
+                                 reverse_cost=reverse_cost)
         stats["ompl_time"] += elapsed
         if raw is None:
             stats["raw_lengths"].append(math.nan)
@@ -375,7 +381,7 @@ def plan_route(site: Site, keepout: KeepOut, rover: Rover, soil: Soil, start, go
         stats["raw_lengths"].append(sum(L for _, _, L in raw))
         t0 = time.perf_counter()
         short = shortcut(search_valid, start, raw, max_curvature=max_curvature, reverse=reverse,
-                         resolution=resolution,
+                         resolution=resolution, reverse_cost=reverse_cost,
                          iterations=shortcut_iterations, rng=np.random.default_rng([seed, run]),
                          ompl_base=__import__("ompl.base", fromlist=["base"]))
         stats["shortcut_time"] += time.perf_counter() - t0
@@ -391,7 +397,8 @@ def plan_route(site: Site, keepout: KeepOut, rover: Rover, soil: Soil, start, go
         stats["runs"] += 1
         length = sum(L for _, _, L in pieces)
         stats["lengths"].append(length)
-        cost = length if objective == "length" else float(driven[2].sum())
+        cost = route_cost(pieces, reverse_cost) if objective == "length" else \
+            float(np.sum(driven[2] * np.where(driven[1][:, 0] < 0, reverse_cost, 1.0)))
         if cost < best_cost:
             best, best_cost, stats["best_run"] = (pieces, driven), cost, run
     if best is None:

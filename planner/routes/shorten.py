@@ -44,6 +44,11 @@ def merge(pieces: list) -> list:
     return out
 
 
+def route_cost(pieces: list, reverse_cost: float = 1.0) -> float:
+    """Arc length [m] with every reverse piece counted ``reverse_cost`` times (>= 1: backing up costs more)."""
+    return float(sum(L * (reverse_cost if g < 0 else 1.0) for g, _, L in pieces))
+
+
 def split(pieces: list, s: float) -> tuple[list, list]:
     """The pieces before and after arc position ``s`` [m]."""
     before, after, acc = [], [], 0.0
@@ -117,14 +122,15 @@ def _fit_lengths(pa, pb, pieces: list, iterations: int = 4):
     return [(g, k, float(L)) for (g, k, _), L in zip(pieces, lengths)]
 
 
-def rs_connect(space, is_valid, pa, pb, *, max_curvature: float, resolution: float, scratch):
+def rs_connect(space, is_valid, pa, pb, *, max_curvature: float, resolution: float, scratch, accept=None):
     """Curve pieces from pose ``pa`` to ``pb`` if every pose along the curve is valid, else None.
 
     ``space`` is a :func:`curve_space` and
     ``scratch`` three of its states. Checked every ``resolution`` metres; the
     pieces are recovered from poses every ``resolution / 10`` (module doc), their
     lengths then corrected to end exactly at ``pb`` (:func:`_fit_lengths`; None if
-    that fails).
+    that fails). ``accept(pieces) -> bool``, if given, is asked before the (costlier)
+    validity checks: a curve it refuses is None.
     """
     sa, sb, si = scratch
     for state, pose in ((sa, pa), (sb, pb)):
@@ -132,11 +138,17 @@ def rs_connect(space, is_valid, pa, pb, *, max_curvature: float, resolution: flo
         state.setY(pose[1])
         state.setYaw(pose[2])
     d = space.distance(sa, sb)
-    n = max(1, math.ceil(d / resolution))
-    for i in range(1, n + 1):
-        space.interpolate(sa, sb, i / n, si)
-        if not is_valid(si.getX(), si.getY(), si.getYaw()):
-            return None
+
+    def valid() -> bool:
+        n = max(1, math.ceil(d / resolution))
+        for i in range(1, n + 1):
+            space.interpolate(sa, sb, i / n, si)
+            if not is_valid(si.getX(), si.getY(), si.getYaw()):
+                return False
+        return True
+
+    if accept is None and not valid():
+        return None
     m = max(1, math.ceil(10 * d / resolution))
     poses = [tuple(pa)]
     for i in range(1, m + 1):
@@ -148,20 +160,79 @@ def rs_connect(space, is_valid, pa, pb, *, max_curvature: float, resolution: flo
     end = pose_at(pa, new, sum(L for _, _, L in new))
     if math.hypot(end[0] - pb[0], end[1] - pb[1]) > 1e-7 or abs(wrap_angle(end[2] - pb[2])) > 1e-7:
         return None
+    if accept is not None and not (accept(new) and valid()):
+        return None
     return new
 
 
+class Connector:
+    """Valid shortest curves between poses, Reeds-Shepp and (with a price on reversing) Dubins.
+
+    With ``reverse`` and ``reverse_cost`` > 1 both curves are tried and the one of least
+    :func:`route_cost` is returned: the Reeds-Shepp curve is the shortest, the Dubins curve
+    never backs up. ``ompl_base`` is the ``ompl.base`` module.
+    """
+
+    def __init__(self, ompl_base, *, max_curvature: float, reverse: bool, resolution: float,
+                 reverse_cost: float = 1.0):
+        kinds = [reverse] + ([False] if reverse and reverse_cost > 1.0 else [])
+        self.spaces = [curve_space(ompl_base, max_curvature, k) for k in kinds]
+        self.scratch = [(sp.allocState(), sp.allocState(), sp.allocState()) for sp in self.spaces]
+        self.max_curvature, self.resolution, self.reverse_cost = max_curvature, resolution, reverse_cost
+
+    def distance(self, pa, pb) -> float:
+        """Length [m] of the shortest curve (the first space's), a lower bound of any route's cost."""
+        sa, sb, _ = self.scratch[0]
+        for state, pose in ((sa, pa), (sb, pb)):
+            state.setX(pose[0])
+            state.setY(pose[1])
+            state.setYaw(pose[2])
+        return float(self.spaces[0].distance(sa, sb))
+
+    def __call__(self, is_valid, pa, pb, bound: float = math.inf):
+        """The cheapest valid curve's pieces from ``pa`` to ``pb`` costing less than ``bound``, or None.
+
+        Without a price (one space) the shortest valid curve, ``bound`` unused. With one, the
+        Reeds-Shepp curve first, then the Dubins curve only if its length is below both the
+        bound and the Reeds-Shepp curve's priced cost; each curve's cost is known from its
+        geometry before its poses are checked.
+        """
+        kw = dict(max_curvature=self.max_curvature, resolution=self.resolution)
+        if len(self.spaces) == 1:
+            return rs_connect(self.spaces[0], is_valid, pa, pb, scratch=self.scratch[0], **kw)
+        # the cost before the poses' checks only where there is a bound to meet (in a shortcut): the
+        # goal connection has none, and most of its curves fail the checks, which are cheaper there
+        def below(limit):
+            return None if math.isinf(limit) else (lambda p: route_cost(p, self.reverse_cost) < limit)
+
+        best = rs_connect(self.spaces[0], is_valid, pa, pb, scratch=self.scratch[0], accept=below(bound), **kw)
+        limit = min(bound, math.inf if best is None else route_cost(best, self.reverse_cost))
+        sa, sb, _ = self.scratch[1]
+        for state, pose in ((sa, pa), (sb, pb)):
+            state.setX(pose[0])
+            state.setY(pose[1])
+            state.setYaw(pose[2])
+        if self.spaces[1].distance(sa, sb) < limit:
+            forward = rs_connect(self.spaces[1], is_valid, pa, pb, scratch=self.scratch[1], accept=below(limit), **kw)
+            if forward is not None and route_cost(forward, self.reverse_cost) < limit:
+                best = forward
+        return best
+
+
 def shortcut(is_valid, start, pieces: list, *, max_curvature: float, reverse: bool, resolution: float,
-             iterations: int, rng: np.random.Generator, ompl_base) -> list:
+             iterations: int, rng: np.random.Generator, ompl_base, reverse_cost: float = 1.0) -> list:
     """The route after ``iterations`` shortcut attempts (see module doc; ``reverse``: Reeds-Shepp).
+
+    A shortcut is kept if it lowers :func:`route_cost` (``reverse_cost`` >= 1 weighs its
+    reverse pieces), so with a price on reversing a shorter curve that backs up more is refused.
 
     ``is_valid(x, y, yaw) -> bool`` is the validity check. A shortcut ends exactly
     (1e-7) on the pose it replaces up to, so the rest of the route is unchanged.
     ``ompl_base`` is the ``ompl.base`` module (passed in so that no OMPL object
     lives at module scope).
     """
-    space = curve_space(ompl_base, max_curvature, reverse)
-    scratch = (space.allocState(), space.allocState(), space.allocState())
+    connector = Connector(ompl_base, max_curvature=max_curvature, reverse=reverse, resolution=resolution,
+                          reverse_cost=reverse_cost)
     pieces = merge(list(pieces))
     for _ in range(iterations):
         total = sum(L for _, _, L in pieces)
@@ -169,20 +240,14 @@ def shortcut(is_valid, start, pieces: list, *, max_curvature: float, reverse: bo
         if b - a < 2 * resolution:
             continue
         pa, pb = pose_at(start, pieces, a), pose_at(start, pieces, b)
-        scratch[0].setX(pa[0])
-        scratch[0].setY(pa[1])
-        scratch[0].setYaw(pa[2])
-        scratch[1].setX(pb[0])
-        scratch[1].setY(pb[1])
-        scratch[1].setYaw(pb[2])
-        if space.distance(scratch[0], scratch[1]) >= (b - a) - resolution:
+        old = route_cost(split(split(pieces, a)[1], b - a)[0], reverse_cost)
+        if connector.distance(pa, pb) >= old - resolution:
             continue
-        new = rs_connect(space, is_valid, pa, pb, max_curvature=max_curvature, resolution=resolution,
-                         scratch=scratch)
-        if new is None:
+        new = connector(is_valid, pa, pb, bound=old)
+        if new is None or route_cost(new, reverse_cost) >= old:
             continue
         pieces = merge(split(pieces, a)[0] + new + split(pieces, b)[1])
     return pieces
 
 
-__all__ = ["merge", "split", "pose_at", "curve_space", "rs_connect", "shortcut"]
+__all__ = ["merge", "split", "pose_at", "curve_space", "rs_connect", "shortcut", "route_cost", "Connector"]

@@ -138,6 +138,7 @@ class RouteOptions:
     goal_tolerance_yaw: float = math.radians(10.0)
     traction_margin: float = 0.0
     max_lead: float = 1.2
+    reverse_cost: float = 2.0
 
 
 _RO = RouteOptions()
@@ -160,6 +161,8 @@ class RoutesSpec(_Model):
     goal_tolerance_deg: _ranged(0.0, 180.0, lo_open=True, unit="deg") = math.degrees(_RO.goal_tolerance_yaw)
     traction_margin: _ranged(-1e4, 1e4, unit="N") = _RO.traction_margin
     max_lead: _ranged(0.0, 10.0, lo_open=True, unit="m") = _RO.max_lead
+    # A reverse metre counts this many forward ones when transits are chosen and shortened.
+    reverse_cost: _ranged(1.0, 100.0) = _RO.reverse_cost
 
 
 class CableSpec(_Model):
@@ -238,7 +241,7 @@ class _TaskBase(_RoverSpec):
                                 max_curvature=r.max_curvature, trench_depth=r.trench_depth,
                                 pile_height=r.pile_height, goal_tolerance=r.goal_tolerance,
                                 goal_tolerance_yaw=r.goal_tolerance_deg * DEG, traction_margin=r.traction_margin,
-                                max_lead=r.max_lead),
+                                max_lead=r.max_lead, reverse_cost=r.reverse_cost),
             constraints=self.constraints.build(rover), weights=self.objective.build(), solver=self.solver.build())
 
 

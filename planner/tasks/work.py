@@ -270,7 +270,7 @@ class TaskRun:
                           goal_tolerance=(r.goal_tolerance, r.goal_tolerance_yaw), trenching_wheel=None,
                           seed=t.seed + len(self.records), runs=r.runs, time_limit=r.time_limit, max_checks=r.max_checks,
                           planner=r.planner, traction_margin=r.traction_margin, max_speed=r.max_speed,
-                          max_curvature=r.max_curvature)
+                          max_curvature=r.max_curvature, reverse_cost=r.reverse_cost)
         self.timing["ompl"] += plan.planning_time
         if not plan.ok:
             return plan.message
