@@ -183,6 +183,18 @@ def test_a_route_through_an_obstacle_is_infeasible_and_named(tmp_path):
     assert "infeasible" in res.stdout and "\n" not in res.stdout.strip().splitlines()[0]
 
 
+def test_progress_on_a_task_is_a_line_per_step_as_it_is_done(tmp_path, capsys):
+    from planner.cli import main
+
+    spec = short_task(tmp_path)
+    assert main(["solve", str(spec), "--out", str(tmp_path / "out"), "--no-plots", "--progress"]) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    js = json.loads((tmp_path / "out" / "result.json").read_text())
+    assert len(err) == len(js["passes"]) >= 2  # a transit and a dig pass, then short of the depth
+    for i, (line, p) in enumerate(zip(err, js["passes"]), start=1):
+        assert line.startswith(f"step {i}: {p['kind']}, ") and p["message"] in line
+
+
 def test_a_task_spec_in_a_batch_is_carried_out_by_the_task_planner(tmp_path):
     from planner.batch import run_batch
 

@@ -23,7 +23,8 @@ from planner.commands.common import add_trench_model_argument
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("spec", help="YAML problem spec (see docs/planner_usage.md)")
     p.add_argument("--out", required=True, metavar="DIR", help="output folder (created if missing)")
-    p.add_argument("--progress", action="store_true", help="show solver progress on stderr")
+    p.add_argument("--progress", action="store_true",
+                   help="show solver progress on stderr (a task: one line per completed step)")
     p.add_argument("--no-plots", action="store_true", help="write result.json and schedule.csv only")
     add_trench_model_argument(p, "the spec's trench_model, else reference")
 
@@ -33,7 +34,7 @@ def run(args: argparse.Namespace) -> int:
 
     if is_task_file(args.spec):  # task: cable_burial | ramp (multi-pass, planner.tasks)
         task_result, paths = solve_task_file(args.spec, args.out, plots=not args.no_plots,
-                                             trench_model=args.trench_model)
+                                             trench_model=args.trench_model, progress=args.progress)
         print(task_result.summary_line())
         print(f"wrote {', '.join(str(p) for p in paths.values())}")
         return 0 if task_result.success else 1

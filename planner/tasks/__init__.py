@@ -21,15 +21,28 @@ from planner.tasks.result import TaskResult, write_task_result
 from planner.tasks.spec import TASK_KINDS, Task
 
 
-def plan_task(task: Task) -> TaskResult:
-    """Carry out ``task`` pass by pass; an impossible task ends with status infeasible and why (never raises)."""
+def step_line(index: int, record) -> str:
+    """One line on a completed step of a task (``--progress``): its number, kind, length, time and message."""
+    import numpy as np
+
+    path = np.asarray(record.path)
+    length = float(np.linalg.norm(np.diff(path[:, :2], axis=0), axis=1).sum()) if len(path) > 1 else 0.0
+    return f"step {index}: {record.kind}, {length:.2f} m, {record.duration:.0f} s -- {record.message}"
+
+
+def plan_task(task: Task, on_record=None) -> TaskResult:
+    """Carry out ``task`` pass by pass; an impossible task ends with status infeasible and why (never raises).
+
+    ``on_record(record)``, if given, is called with each step (transit, working pass, lay)
+    as soon as it is done: the hook behind ``trenchplan solve --progress`` on a task.
+    """
     from planner.tasks.cable import plan_cable_burial
     from planner.tasks.ramp import plan_ramp
     from planner.tasks.work import TaskFailed, TaskRun
 
     status, message, block = "success", "", {}
     try:
-        run = TaskRun(task)
+        run = TaskRun(task, on_record=on_record)
     except TaskFailed as exc:
         return TaskResult(task.name, task.kind, exc.status, exc.message, task.to_dict(), [], {}, exc.details)
     try:
@@ -82,7 +95,7 @@ def load_task(path: str | Path) -> Task:
 
 
 def solve_task_file(spec_path: str | Path, out_dir: str | Path, *, plots: bool = True,
-                    trench_model: str | None = None) -> tuple[TaskResult, dict]:
+                    trench_model: str | None = None, progress: bool = False) -> tuple[TaskResult, dict]:
     """Load a task spec, carry it out, write terrain.npz, (``plots``) the PNGs and result.json into ``out_dir``.
 
     The library call behind ``trenchplan solve`` for ``task:`` specs; an output folder that
@@ -97,12 +110,22 @@ def solve_task_file(spec_path: str | Path, out_dir: str | Path, *, plots: bool =
     task = load_task(spec_path)
     if trench_model is not None:
         task = replace(task, trench_model=trench_model)
-    result = plan_task(task)
+    on_record = None
+    if progress:
+        import itertools
+        import sys
+
+        steps = itertools.count(1)
+
+        def on_record(record):
+            print(step_line(next(steps), record), file=sys.stderr, flush=True)
+
+    result = plan_task(task, on_record=on_record)
     return result, write_task_result(result, out_dir, plots=plots)
 
 
 
 
-__all__ = ["Task", "TaskResult", "TASK_KINDS", "plan_task", "load_task", "is_task_data", "is_task_file",
+__all__ = ["Task", "TaskResult", "TASK_KINDS", "plan_task", "step_line", "load_task", "is_task_data", "is_task_file",
            "solve_task_file",
            "write_task_result"]

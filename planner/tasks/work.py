@@ -162,10 +162,12 @@ def across(height_map: HeightMap, path, half_width: float, reduce: str, n: int =
 class TaskRun:
     """A task being carried out: the terrain, the rover's pose and the records so far."""
 
-    def __init__(self, task: Task):
+    def __init__(self, task: Task, on_record=None):
+        """``on_record(record)``, if given, is called with each step as it is completed (progress)."""
         from planner.routes import Footprint, Site
 
         self.task = task
+        self.on_record = on_record
         self.site = Site(task.x_range, task.y_range, circles=task.circles, polygons=task.polygons)
         self.footprint = Footprint.of(task.rover)
         h = task.spacing  # the map reaches one node beyond the site (no round-off at its edges)
@@ -313,7 +315,7 @@ class TaskRun:
         if not isinstance(transit, PassRecord):
             raise TaskFailed("infeasible", f"{label}: " + "; ".join(reasons))
         if len(transit.path) > 1:
-            self.records.append(transit)
+            self.add(transit)
         # the schedule on the terrain this pass meets
         arcs = arc_lengths(path)
         target = make_target(path, direction)
@@ -358,7 +360,7 @@ class TaskRun:
                          direction=direction,
                          timing={"nlp": nlp_time, "terrain": terrain_time, "relax_iterations": outcome.relax.iterations})
         rec.achieved = measure(self, rec)
-        self.records.append(rec)
+        self.add(rec)
         self.snapshots.append((f"{self.n_working}: {kind} ({direction})", np.array(self.height_map.z)))
         return rec
 
@@ -370,7 +372,13 @@ class TaskRun:
                        trench_model=t.trench_model, description=f"working pass of task {t.name}")
 
     def lay(self, record: PassRecord) -> None:
+        self.add(record)
+
+    def add(self, record: PassRecord) -> None:
+        """Append a completed step (and report it to ``on_record``)."""
         self.records.append(record)
+        if self.on_record is not None:
+            self.on_record(record)
 
     # -- totals --------------------------------------------------------------------
     def totals(self) -> dict:
