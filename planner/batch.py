@@ -62,6 +62,7 @@ from typing import Callable, Iterable
 
 from dynamics.errors import InputError
 from planner.interrupts import Interrupted
+from planner.interrupts import check as check_interrupt  # noqa: I001
 from planner.io import atomic_write_json, atomic_write_text, check_output_dir, remove_file
 from planner.spec import SpecError
 
@@ -266,6 +267,9 @@ def solve_job(job: Job, plots: bool = False, warm_start: bool = False) -> dict:
         try:
             rec = solve_spec(job, plots=plots, warm_start=warm_start)
         except Exception as exc:  # noqa: BLE001 - one problem's failure must not stop the batch
+            # A signal that arrives inside a CasADi call can surface as that call's own error (SWIG
+            # reports "wrong number or type of arguments"): then it is the interrupt, not a failure.
+            check_interrupt()
             rec = failure_record(job, "error", _one_line(exc))
     rec["wall_time_s"] = time.perf_counter() - t0
     rec["cpu_time_s"] = time.process_time() - cpu0  # this worker process's CPU time: wall minus waiting for a core

@@ -21,6 +21,7 @@ import sys
 from dynamics.errors import InputError
 from planner.commands.common import UsageError
 from planner.interrupts import Interrupted, handle_interrupts
+from planner.interrupts import pending as pending_interrupt
 
 #: Exit status -> meaning (README, "contract").
 EXIT_STATUSES = {
@@ -93,6 +94,14 @@ def main(argv: list[str] | None = None) -> int:
             # Python would complain again when it flushes stdout at exit
             os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
             return 141
+        except Exception:
+            # A signal that arrived inside a CasADi call can surface as that call's own error (SWIG
+            # reports "wrong number or type of arguments"): then report the interrupt, not the error.
+            if pending_interrupt() is None:
+                raise
+            exc = Interrupted(pending_interrupt())
+            print(f"trenchplan: {exc}; stopped", file=sys.stderr)
+            return exc.exit_status
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -113,6 +113,11 @@ def native_call() -> Iterator[None]:
     check()
 
 
+def pending() -> int | None:
+    """The signal number that arrived under :func:`handle_interrupts` and is not yet handled, else None."""
+    return _pending
+
+
 def check() -> None:
     """Raise :class:`Interrupted` if a signal arrived (and native code swallowed it) since the handlers went in."""
     if _pending is not None:

@@ -193,6 +193,8 @@ def test_interrupted_batch_reruns_without_redoing_finished_work(tmp_path):
     finished = _records(out)
     assert 1 <= len(finished) < 6
     assert not list(out.rglob(".*.tmp"))  # nothing half-written
+    # every record is of a problem that finished: an interrupt is never recorded as the problem's error
+    assert all(r["status"] not in ("error", "timeout") for r in finished.values()), finished
     stamps = {n: (out / n / "result.json").stat().st_mtime_ns for n in finished}
     report = run_batch([sweep], out, workers=1, progress=False, summary_plots=False)
     assert report.skipped == len(finished)

@@ -83,3 +83,42 @@ def test_a_closed_output_pipe_is_exit_141_without_a_traceback():
     proc.stdout.close()  # as `trenchplan wheel ... | head -0` would, before the table is printed
     _, stderr = proc.communicate(timeout=TIMEOUT)
     assert proc.returncode == 141 and stderr == "", stderr
+
+
+# A signal that arrives inside a CasADi call can surface as that call's own error: SWIG turns the
+# handler's exception into "Wrong number or type of arguments for overloaded function". Seen under
+# load: a batch worker stopped by SIGTERM recorded its problem as an "error" with that message, and
+# the rerun test found a record without its result.json. The pending signal must win.
+def _swig_error_after_a_signal(signum):
+    import planner.interrupts as interrupts
+
+    def fake(*args, **kwargs):
+        interrupts._pending = signum  # what the handler records before its exception is swallowed
+        raise NotImplementedError("Wrong number or type of arguments for function 'Function_call'.")
+
+    return fake
+
+
+def test_an_error_raised_while_a_signal_is_pending_is_the_interrupt_in_the_cli(monkeypatch, capsys):
+    import planner.commands.wheel as wheel_command
+    from planner.cli import main
+
+    monkeypatch.setattr(wheel_command, "run", _swig_error_after_a_signal(signal.SIGINT))
+    assert main(["wheel", "--load", "10", "--slip", "0.2"]) == 130
+    err = capsys.readouterr().err
+    assert err == "trenchplan: interrupted by SIGINT; stopped\n"
+
+
+def test_an_error_raised_while_a_signal_is_pending_is_not_recorded_as_the_problems_error(tmp_path, monkeypatch):
+    import planner.batch as batch
+    from planner.interrupts import Interrupted, handle_interrupts
+
+    job = batch.Job(name="tiny", spec=str(tmp_path / "tiny.yaml"), out=str(tmp_path / "out"), sha="x")
+    (tmp_path / "out").mkdir()
+    monkeypatch.setattr(batch, "solve_spec", _swig_error_after_a_signal(signal.SIGTERM))
+    with handle_interrupts((signal.SIGTERM,)), pytest.raises(Interrupted) as info:
+        batch.solve_job(job)
+    assert info.value.exit_status == 143
+    assert not (tmp_path / "out" / batch.RECORD).exists()
+    monkeypatch.setattr(batch, "solve_spec", lambda *a, **k: (_ for _ in ()).throw(ValueError("bad spec")))
+    assert batch.solve_job(job)["status"] == "error"  # without a signal an error is the problem's
