@@ -25,6 +25,7 @@ import numpy as np
 
 from dynamics.rover import rocker_partner, static_loads
 from planner import interrupts
+from planner.compiled import compile_all
 from planner.evaluation import evaluate, nlp_target, stage_key, station_weights
 from planner.problem import Problem
 from planner.result import WarmStart
@@ -185,7 +186,7 @@ class NLP:
         target, wq, speed, weights, k = P["target"], P["w"], P["speed"], P["weights"], P["sharpness"]
         # per-station objective coefficients: profile mean over stations, energy dx / v
         coef = ca.vertcat(ca.repmat(weights[0] / n, 1, n), weights[2] * P["dxw"].T / speed)
-        d = _stage_derivatives(key.stage, lay.rows)
+        d = (_compiled_derivatives if dict(options).get("compile") else _stage_derivatives)(key.stage, lay.rows)
         smooth = smoothness(X, P["dt"], n) * weights[1]
         fk, g_st = d["value"].map(n)(X, target, wq, speed, coef, k)
         f = ca.sum2(fk) + smooth
@@ -329,7 +330,7 @@ def station_function(key: StructureKey) -> ca.Function:
 
 def nlp_options(problem: Problem) -> tuple:
     s = problem.solver
-    return (("max_iter", s.max_iter), ("tol", s.tol), ("print_level", s.print_level))
+    return (("max_iter", s.max_iter), ("tol", s.tol), ("print_level", s.print_level), ("compile", s.compile))
 
 
 def smoothness(X, dt, n: int):
@@ -344,6 +345,13 @@ def smoothness(X, dt, n: int):
 def _block_diag(rows: int, cols: int, n: int) -> ca.Sparsity:
     """Sparsity of n dense rows x cols blocks on the diagonal; its nonzeros are vec([B_0 ... B_n-1])."""
     return ca.diagcat(*[ca.Sparsity.dense(rows, cols)] * n)
+
+
+@functools.lru_cache(maxsize=16)
+def _compiled_derivatives(stage: StageKey, rows: tuple[str, ...]) -> dict[str, ca.Function]:
+    """:func:`_stage_derivatives` compiled to C (:mod:`planner.compiled`; each one the SX Function if that fails)."""
+    # the value needs its reverse derivative: nlpsol builds the NLP's gradient Function from f and g
+    return compile_all(_stage_derivatives(stage, rows), reverse=("value",))
 
 
 @functools.lru_cache(maxsize=16)

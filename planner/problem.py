@@ -166,6 +166,11 @@ class SolverOptions:
         N m for torque, relative for bounds].
     print_level : int
         IPOPT print level.
+    compile : bool
+        Evaluate the NLP's per-station derivative Functions as C compiled with the
+        system compiler (:mod:`planner.compiled`, cached on disk; ~2 s per structure
+        the first time) instead of by casadi's SX virtual machine: same numbers, the
+        100-station depth ramp ~2.5x faster. Without a compiler: a warning, uncompiled.
     """
 
     model: str = "closed-form"
@@ -175,6 +180,7 @@ class SolverOptions:
     multistart: int = 4
     verify_tol: float = 1e-3
     print_level: int = 0
+    compile: bool = False
 
 
 @dataclass(frozen=True)

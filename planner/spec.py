@@ -520,6 +520,7 @@ class SolverSpec(_Model):
     # bounded: 1e-300 fails on rounding (5e-15 N), 1e300 would pass anything
     verify_tol: _ranged(1e-9, 0.1) = _SO.verify_tol
     print_level: _ranged_int(0, 12) = _SO.print_level
+    compile: Annotated[bool, Strict()] = _SO.compile
 
     def build(self) -> SolverOptions:
         return SolverOptions(**self.model_dump())

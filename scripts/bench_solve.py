@@ -20,7 +20,8 @@ Second anchor: the same NLP written the plain way (:func:`opti_solve`: casadi.Op
 one station call per station, Opti's own derivatives) solved from the same
 start with the same IPOPT options, against the library's build with mapped
 per-station derivatives. Ramp: problems/depth-ramp.yaml at ``--long``
-stations against the same spec with a constant target. Growth: build, cold
+stations against the same spec with a constant target, with ``solver.compile`` off and on
+(station derivatives by the SX virtual machine / compiled C; the compile time reported apart). Growth: build, cold
 and warm solve times at ``--growth`` stations with the fitted exponent k of
 time ~ n^k. The machine is shared: compare ratios measured in the same run,
 and iteration counts (deterministic).
@@ -36,6 +37,7 @@ import dataclasses
 import math
 import sys
 import time
+from pathlib import Path
 
 import casadi as ca
 import numpy as np
@@ -155,8 +157,6 @@ def run_opti(ns=(10, 30, 100), which: int = 2) -> list[dict]:
 
 def ramp_problems(n: int) -> list[Problem]:
     """problems/depth-ramp.yaml at n stations, and the same spec with a constant 12 mm target (issue 12)."""
-    from pathlib import Path
-
     from planner.spec import load_problem
 
     pr = load_problem(Path(__file__).resolve().parents[1] / "problems" / "depth-ramp.yaml")
@@ -169,17 +169,39 @@ def ramp_problems(n: int) -> list[Problem]:
             dataclasses.replace(pr, name="depth-ramp, constant 12 mm", stations=x, target=const)]
 
 
-def run_ramp(n: int = 100, repeats: int = 1) -> list[dict]:
+def compile_times(problem: Problem) -> dict:
+    """Seconds to compile the station derivative Functions of ``problem``'s structure into a fresh cache
+    (``cold``) and to load them from it again (``warm``: code generation and hashing, no compiler)."""
+    import tempfile
+
+    from planner.compiled import compile_all
+    from planner.nlp import _stage_derivatives
+
+    key = structure_key(problem)
+    fns = _stage_derivatives(key.stage, key.layout.rows)
+    with tempfile.TemporaryDirectory() as tmp:
+        out = {}
+        for run in ("cold", "warm"):
+            t0 = time.perf_counter()
+            got = compile_all(fns, Path(tmp), reverse=("value",))
+            out[run] = time.perf_counter() - t0
+        out["compiled"] = all(f.class_name() == "External" for f in got.values())
+    return out
+
+
+def run_ramp(n: int = 100, repeats: int = 1, compile: tuple[bool, ...] = (False, True)) -> list[dict]:
     """Ramp against constant target, same spec otherwise: cold solves of a built structure, back to back.
 
-    ``repeats`` > 1 alternates ramp and constant solves that many times; each row keeps all its times
-    (the iteration counts are deterministic).
+    ``compile``: the settings of ``solver.compile`` measured (station derivatives as SX / compiled C;
+    the compiled libraries built and cached before the timed solves). ``repeats`` > 1 alternates all
+    the solves that many times; each row keeps all its times (the iteration counts are deterministic).
     """
-    probs = ramp_problems(n)
+    probs = [dataclasses.replace(pr, solver=dataclasses.replace(pr.solver, compile=c))
+             for c in compile for pr in ramp_problems(n)]
     solvers = [ScheduleSolver(pr) for pr in probs]
     for pr, solver in zip(probs, solvers):
         solver.solve(pr)                        # warm-up
-    out = [{"name": pr.name, "n": n, "times": []} for pr in probs]
+    out = [{"name": pr.name, "n": n, "compile": pr.solver.compile, "times": []} for pr in probs]
     for _ in range(max(repeats, 1)):
         for pr, solver, row in zip(probs, solvers, out):
             t0 = time.perf_counter()
@@ -189,29 +211,46 @@ def run_ramp(n: int = 100, repeats: int = 1) -> list[dict]:
             row.update(t=min(row["times"]), iters=st.iterations, one_station=st.iterations_one_station,
                        full=st.iterations_full, refinement=st.iterations_refinement, status=res.status,
                        exact=st.exact_objective, sharpness=st.sharpness)
-            print(f"{pr.name} x {n}: {row['times'][-1]:.3f} s, {st.iterations} iterations ({st.iterations_one_station} "
-                  f"one-station + {st.iterations_full} full + {st.iterations_refinement} refinement), exact objective "
-                  f"{st.exact_objective:.6g} ({res.status})", flush=True)
+            print(f"{pr.name} x {n}, compile {'on' if pr.solver.compile else 'off'}: {row['times'][-1]:.3f} s, "
+                  f"{st.iterations} iterations ({st.iterations_one_station} one-station + {st.iterations_full} full + "
+                  f"{st.iterations_refinement} refinement), exact objective {st.exact_objective:.14g} ({res.status})",
+                  flush=True)
+    if True in compile:
+        ct = compile_times(probs[0])
+        for row in out:
+            row["compile_time"] = ct
+        print(f"compile: {ct['cold']:.2f} s into an empty cache, {ct['warm']:.2f} s from the cache"
+              + ("" if ct["compiled"] else " (FELL BACK to the SX functions)"), flush=True)
     return out
 
 
-def ramp_ratios(rows: list[dict]) -> list[float]:
-    """Ramp / constant time of each back-to-back repetition."""
-    return [a / b for a, b in zip(rows[0]["times"], rows[1]["times"])]
+def ramp_ratios(rows: list[dict], compile: bool = False) -> list[float]:
+    """Ramp / constant time of each back-to-back repetition (rows of one ``compile`` setting)."""
+    ramp, const = [r for r in rows if r.get("compile", False) == compile]
+    return [a / b for a, b in zip(ramp["times"], const["times"])]
 
 
 def markdown_ramp(rows: list[dict]) -> str:
     lines = ["### Ramp against constant target (problems/depth-ramp.yaml at "
              f"{rows[0]['n']} stations; cold solves back to back)", "",
-             "| target | status | time [s] (repetitions) | IPOPT iterations: all (one-station + full + refinement) "
-             "| exact objective | sharpness returned |",
-             "|---|---|---|---|---|---|"]
+             "| target | solver.compile | status | time [s] (repetitions) | IPOPT iterations: all (one-station + full + "
+             "refinement) | exact objective | sharpness returned |",
+             "|---|---|---|---|---|---|---|"]
     for r in rows:
         times = ", ".join(f"{t:.3f}" for t in r["times"])
-        lines.append(f"| {r['name']} | {r['status']} | {times} | {r['iters']} ({r['one_station']} + {r['full']} + "
-                     f"{r['refinement']}) | {r['exact']:.8g} | {r['sharpness']:g} |")
-    ratios = ", ".join(f"{q:.2f}x" for q in ramp_ratios(rows))
-    lines += ["", f"Ramp / constant time per repetition: {ratios}. One-station: the anchor stations solved alone "
+        lines.append(f"| {r['name']} | {'on' if r['compile'] else 'off'} | {r['status']} | {times} | {r['iters']} "
+                     f"({r['one_station']} + {r['full']} + {r['refinement']}) | {r['exact']:.14g} | "
+                     f"{r['sharpness']:g} |")
+    lines.append("")
+    for c in sorted({r["compile"] for r in rows}):
+        ratios = ", ".join(f"{q:.2f}x" for q in ramp_ratios(rows, c))
+        lines.append(f"Ramp / constant time per repetition, compile {'on' if c else 'off'}: {ratios}.")
+    if "compile_time" in rows[0]:
+        ct = rows[0]["compile_time"]
+        lines.append(f"Compiling the station derivatives (`solver.compile: true`, once per structure, cached): "
+                     f"{ct['cold']:.2f} s into an empty cache, {ct['warm']:.2f} s to load them from it (not in the "
+                     "times above)." + ("" if ct["compiled"] else " No compiler: the SX functions were used."))
+    lines += ["", "One-station: the anchor stations solved alone "
               "(cheap); full: the full NLP from the starts; refinement: back-off, sharpness continuation levels "
               "and the grid search's refinement (warm, full-size).", ""]
     return "\n".join(lines)
@@ -392,8 +431,6 @@ START, END = "<!-- bench_solve:start -->", "<!-- bench_solve:end -->"
 
 def write_section(path: str, md: str) -> None:
     """Replace the benchmark section of ``path`` (between the markers), or write the file."""
-    from pathlib import Path
-
     from planner.io import atomic_write_text
 
     block = f"{START}\n{md}\n{END}"
