@@ -1,11 +1,11 @@
 """casadi.Functions compiled to C shared libraries, cached on disk (opt-in: ``solver.compile``).
 
 :func:`compiled` generates the C source of a Function (``casadi.CodeGenerator``),
-compiles it with the system C compiler at -O0 into a shared library and loads it
-back with ``casadi.external``: the same expression graph evaluated as straight-line
+compiles it with the system C compiler (:data:`FLAGS`) into a shared library and loads
+it back with ``casadi.external``: the same expression graph evaluated as straight-line
 C instead of by the SX virtual machine (the 55 k-instruction station Hessian of the
-schedule NLP: ~2.4x faster per call for ~1.6 s of compiling; -O1 would be ~3.3x
-but ~28 s; docs/solver.md, "The iterations of a ramp").
+schedule NLP, mapped over 100 stations: ~10x faster for ~4 s of compiling once;
+docs/solver.md, "The iterations of a ramp").
 
 The library is cached under :func:`cache_dir` as ``<sha256>.so``, the digest over the
 generated source, the compiler command and flags and the casadi version, so a
@@ -31,9 +31,11 @@ from pathlib import Path
 
 import casadi as ca
 
-#: Compiler flags: -O0, since the generated Functions are long straight-line code on which the
-#: optimiser's passes cost far more than they gain (station Hessian: -O1 28 s for 1.4x over -O0).
-FLAGS = ("-O0", "-fPIC", "-shared")
+#: Compiler flags. -Og: the generated Functions are long straight-line code on which -O1's passes cost
+#: far more than they gain (55 k-instruction station Hessian, 100 calls: -O0 1.7 s to compile, 4.4 ms;
+#: -Og 4 s, 2.0 ms; -O1 28-40 s, 2.1 ms; the SX virtual machine 21 ms). -ffp-contract=off: no fused
+#: multiply-adds where the target has them, so the C does the SX graph's operations, rounded alike.
+FLAGS = ("-Og", "-ffp-contract=off", "-fPIC", "-shared")
 #: The environment variable that names the cache directory (default ~/.cache/trenchplan).
 CACHE_ENV = "TRENCHPLAN_CACHE"
 

@@ -168,9 +168,9 @@ class SolverOptions:
         IPOPT print level.
     compile : bool
         Evaluate the NLP's per-station derivative Functions as C compiled with the
-        system compiler (:mod:`planner.compiled`, cached on disk; ~2 s per structure
+        system compiler (:mod:`planner.compiled`, cached on disk; ~4-7 s per structure
         the first time) instead of by casadi's SX virtual machine: same numbers, the
-        100-station depth ramp ~2.5x faster. Without a compiler: a warning, uncompiled.
+        100-station depth ramp ~3.4x faster. Without a compiler: a warning, uncompiled.
     """
 
     model: str = "closed-form"
