@@ -44,9 +44,9 @@ Soils
     Fitted by ``trenchplan calibrate`` to the 108 trials of
     ``data/wheel_testbed_trials.csv`` (k10-testbed wheel, base testbed-sand,
     sideways contact and crossing-time limit on; 9 parameters, 4 starts, all
-    reaching the same optimum): k 10427 kN/m^(n+2), K_x 53.2 mm, K_y 37.7 mm,
-    c1 0.296, c2 -0.3 (its bound), lambda 0.425, n1 0.219, n2 0.616 (braking
-    along the heading), lateral softening a 3.29. The soil's strength and density
+    reaching the same optimum): k 10237 kN/m^(n+2), K_x 48.3 mm, K_y 36.4 mm,
+    c1 0.258, c2 -0.267, lambda 0.344, n1 0.203, n2 0.629 (braking along the
+    heading), lateral softening a 3.35. The soil's strength and density
     (phi 29 deg, c 1 kPa, 1330 kg/m^3) and n0 1.46 are the authors'
     calibration, not fitted, so the bulldozing terms (frontal and side face)
     carry no fitted parameter. The command, the fit report and the
@@ -116,9 +116,9 @@ SOILS: dict[str, Soil] = {
         "data/wheel_testbed_trials.csv (robomechanics/3d-terramechanics)",
     ),
     "testbed-calibrated": Soil.from_table(
-        phi_deg=29.0, c_kpa=1.0, n=1.46, k_c_table=0.0, k_phi_table=10427.0, K=0.05319, K_y=0.03767,
-        density=1330.0, c1=0.2961, c2=-0.3, rebound_ratio=0.4248, exponent_driving=0.21902,
-        exponent_braking=0.61621, modulus_lateral=3.2937, sideways_contact=True, side_crossing=True,
+        phi_deg=29.0, c_kpa=1.0, n=1.46, k_c_table=0.0, k_phi_table=10237.0, K=0.04827, K_y=0.03639,
+        density=1330.0, c1=0.2578, c2=-0.2673, rebound_ratio=0.3439, exponent_driving=0.20310,
+        exponent_braking=0.62948, modulus_lateral=3.3512, sideways_contact=True, side_crossing=True,
         name="testbed-calibrated",
         source="trenchplan calibrate data/wheel_testbed_trials.csv --wheel k10-testbed --soil testbed-sand "
         "--fit k_phi,shear_modulus_x,shear_modulus_y,c1,c2,rebound_ratio,exponent_driving,exponent_braking,"

@@ -37,6 +37,7 @@ from __future__ import annotations
 
 
 import casadi as ca
+import numpy as np
 
 from .branching import Ops
 from .contact import MIN_REAR_SPAN, Contact
@@ -50,6 +51,9 @@ EXPONENT_BASE_FLOOR = 1e-200
 
 #: Blend width of sign/abs of the shear displacement, as a fraction of K [-].
 SHEAR_WIDTH_FRACTION = 0.01
+
+#: Nodes of the mean over the lateral position under the rim (:func:`heading_mobilisation`) [-].
+CROSSING_NODES = 4
 
 
 def pressure_modulus(soil: Soil, wheel: Wheel) -> float:
@@ -142,37 +146,50 @@ def normal_stress(soil: Soil, wheel: Wheel, c: Contact, theta, ops: Ops, *, rear
     return k * wheel.radius ** n * bekker_power(x, n, ops)
 
 
-def rim_travel(c: Contact, theta):
+def rim_travel(c: Contact, theta, crossing=None):
     """The rim's shear travel along the heading [m] in j_x: R (theta_1 - theta), crossing-time limited.
 
     Classically (Wong & Reece 1967) the rim has moved R (theta_1 - theta) =
     r omega t past a soil element since the entry angle passed it, t =
-    (theta_1 - theta) / omega. At a slip angle the element leaves the rim
-    sideways after crossing its width l = b, in t_c = l / (v |sin beta|), so the
-    rim shears it at most r omega t_c = rho l / |sin beta| (docs/wheel.md,
-    "Crossing-time limit"). The two limits are combined harmonically,
-    a b / (a + b) with a = R (theta_1 - theta), b = rho l / |sin beta|, written
-    a rho l / (rho l + a |sin beta|): smooth, equal to a at beta = 0, to rho l
-    at 90 deg for a slowly turning wheel (0 for a locked one: a wheel dragged
-    sideways without spinning does not shear the soil along its heading).
-    With ``Contact.crossing_length`` 0 (every published preset) it is the
-    classical a, the same expression.
+    (theta_1 - theta) / omega. At a slip angle an element that still has a
+    width eta of rim to cross sideways (``crossing``; default the whole width
+    l = b) has been under the rim for at most eta / (v |sin beta|) (it entered
+    over the rim's leading side no earlier), so the rim has sheared it at most
+    r omega eta / (v |sin beta|) = rho eta / |sin beta| (docs/wheel.md,
+    "Crossing-time limit"). The rim travel is the lesser of the two,
+    min(a, rho eta / |sin beta|) with a = R (theta_1 - theta), written as the
+    smooth 4-norm minimum a rho eta / ((rho eta)^4 + (a |sin beta|)^4)^(1/4)
+    (within 2^(-1/4) of the minimum at the crossover, exact away from it, the
+    same in both variants): equal to a at beta = 0, to rho eta at 90 deg for a
+    slowly turning wheel (0 for a locked one: a wheel dragged sideways without
+    spinning does not shear the soil along its heading). With
+    ``Contact.crossing_length`` 0 (every published preset) it is the classical
+    a, the same expression.
     """
     a = c.shear_radius * (c.theta_1 - theta)
     if c.crossing_length == 0:
         return a
-    rl = c.spin_ratio * c.crossing_length
-    return a * rl / (rl + a * c.abs_sin_slip_angle)
+    rl = c.spin_ratio * (c.crossing_length if crossing is None else crossing)
+    return a * rl / (rl ** 4 + (a * c.abs_sin_slip_angle) ** 4) ** 0.25
+
+
+def ground_travel(c: Contact, theta):
+    """The soil's travel along the heading past the axle [m]: R cos(beta) (sin theta_1 - sin theta) / rho."""
+    return c.shear_radius * ca.cos(c.slip_angle) * (ca.sin(c.theta_1) - ca.sin(theta)) / c.spin_ratio
 
 
 def shear_displacement(c: Contact, theta):
-    """(j_x, j_y) [m] at theta: longitudinal and lateral, convention of the module docstring."""
+    """(j_x, j_y) [m] at theta: longitudinal and lateral, convention of the module docstring.
+
+    With the crossing-time limit j_x is that of an element with the whole width
+    to cross (the trailing side); :func:`heading_mobilisation` averages across it.
+    """
     R = c.shear_radius
-    ground = ca.cos(c.slip_angle) * (ca.sin(c.theta_1) - ca.sin(theta)) / c.spin_ratio
     if c.crossing_length == 0:
+        ground = ca.cos(c.slip_angle) * (ca.sin(c.theta_1) - ca.sin(theta)) / c.spin_ratio
         jx = R * ((c.theta_1 - theta) - ground)  # classical; the same floating-point expression as ever
     else:
-        jx = rim_travel(c, theta) - R * ground
+        jx = rim_travel(c, theta) - ground_travel(c, theta)
     jy = R * ca.sin(c.slip_angle) * (c.theta_1 - theta) / c.spin_ratio
     return jx, jy
 
@@ -182,11 +199,42 @@ def mobilised_fraction(j, modulus: float, ops: Ops):
     return ops.odd(lambda a: 1 - ca.exp(-a / modulus), j, SHEAR_WIDTH_FRACTION * modulus)
 
 
+#: Gauss-Legendre nodes and weights on [0, 1] of the mean across the rim's width.
+_ETA_NODES, _ETA_WEIGHTS = np.polynomial.legendre.leggauss(CROSSING_NODES)
+_ETA_NODES, _ETA_WEIGHTS = 0.5 * (_ETA_NODES + 1.0), 0.5 * _ETA_WEIGHTS
+
+
+def heading_mobilisation(c: Contact, theta, modulus: float, ops: Ops):
+    """Mean across the rim's width of the mobilised fraction along the heading [-].
+
+    At a slip angle the soil crosses the rim sideways: an element a width eta
+    from the rim's leading side has been under the rim for at most
+    eta / (v |sin beta|), so its rim travel is :func:`rim_travel` with the
+    crossing eta (the trailing side eta = b, the leading side 0). The elements
+    across the width, eta uniform in [0, b], carry the mean of their
+    Janosi-Hanamoto fractions of j_x = rim travel - ground travel
+    (Gauss-Legendre in eta, ``CROSSING_NODES`` nodes: within 0.03 of the fine
+    mean, the worst near 20 deg where the crossover is sharp;
+    tests/test_wheel_sideways.py). At beta = 0 every element has the
+    classical j_x.
+    """
+    ground = ground_travel(c, theta)
+    total = 0.0
+    for eta, w in zip(_ETA_NODES, _ETA_WEIGHTS):
+        jx = rim_travel(c, theta, float(eta) * c.crossing_length) - ground
+        total = total + float(w) * mobilised_fraction(jx, modulus, ops)
+    return total
+
+
 def shear_stresses(soil: Soil, c: Contact, theta, sigma, ops: Ops):
     """(tau_x, tau_y) [Pa] at theta for the normal stress sigma there (Mohr-Coulomb limit)."""
     jx, jy = shear_displacement(c, theta)
     limit = soil.cohesion + sigma * ca.tan(soil.friction_angle)
+    if c.crossing_length == 0:
+        fx = mobilised_fraction(jx, soil.shear_modulus_x, ops)
+    else:
+        fx = heading_mobilisation(c, theta, soil.shear_modulus_x, ops)
     return (
-        limit * mobilised_fraction(jx, soil.shear_modulus_x, ops),
+        limit * fx,
         limit * mobilised_fraction(jy, soil.shear_modulus_y, ops),
     )

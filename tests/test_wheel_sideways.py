@@ -224,7 +224,7 @@ def test_rim_travel_is_the_lesser_of_rolling_and_crossing(variant):
             rolling = R * (float(c.theta_1) - theta)
             crossing = float(c.spin_ratio) * WHEEL.width / float(c.abs_sin_slip_angle)
             assert np.all(rim <= np.minimum(rolling, crossing) * (1 + 1e-12) + 1e-15)
-            assert np.all(rim >= 0.5 * np.minimum(rolling, crossing) - 1e-15)  # the harmonic mean of the two
+            assert np.all(rim >= 2 ** -0.25 * np.minimum(rolling, crossing) - 1e-15)  # the 4-norm minimum
 
 
 @pytest.mark.parametrize("model", MODELS)
@@ -240,3 +240,27 @@ def test_a_wheel_dragged_sideways_shears_along_its_heading_only_as_it_spins(mode
     assert np.all(np.diff(on["Fx"]) > 0) and np.all(np.diff(on["torque"]) > 0)
     assert np.all(on["torque"] < off["torque"])  # classically the rim shears as if rolling, whatever the spin
     np.testing.assert_allclose(on["Fy"], off["Fy"], rtol=1e-12)  # the lateral kinematics is untouched
+
+
+@pytest.mark.parametrize("variant", ["exact", "smooth"])
+def test_heading_shear_is_the_mean_over_the_rims_width(variant):
+    """Each element across the width is sheared by the rim for at most its own crossing time eta / (v |sin beta|)."""
+    from dynamics.stress import heading_mobilisation, mobilised_fraction, rim_travel
+    ops = EXACT if variant == "exact" else Ops.smooth(1.0)
+    R = WHEEL.radius + WHEEL.grouser_height
+    K = SAND.shear_modulus_x
+    eta = (np.arange(200) + 0.5) / 200  # midpoint rule, fine
+    for s in (-1.0, -0.5, 0.0, 0.5, 0.9):
+        for deg in (0, 20, 45, 90):
+            c = contact(SAND, WHEEL, 0.04, s, np.radians(deg), ops)
+            for theta in np.linspace(float(c.theta_2), float(c.theta_1), 5):
+                ground = R * np.cos(np.radians(deg)) * (np.sin(float(c.theta_1)) - np.sin(theta)) / float(c.spin_ratio)
+                fine = np.mean([float(mobilised_fraction(float(rim_travel(c, theta, e * WHEEL.width)) - ground, K, ops))
+                                for e in eta])
+                mean = float(heading_mobilisation(c, theta, K, ops))
+                assert abs(mean - fine) < 0.04, (s, deg, theta, mean, fine)  # 4 Gauss nodes (0.03 at worst, 20 deg)
+                whole = float(mobilised_fraction(float(rim_travel(c, theta)) - ground, K, ops))
+                if deg == 0:
+                    assert mean == pytest.approx(whole, rel=1e-12, abs=1e-15)
+                else:  # an element nearer the leading side has been under the rim for less time
+                    assert mean <= whole + 1e-12
