@@ -61,8 +61,7 @@ from pathlib import Path
 from typing import Callable, Iterable
 
 from dynamics.errors import InputError
-from planner.interrupts import Interrupted
-from planner.interrupts import check as check_interrupt  # noqa: I001
+from planner.interrupts import Interrupted, check as check_interrupt
 from planner.io import atomic_write_json, atomic_write_text, check_output_dir, remove_file
 from planner.spec import SpecError
 

@@ -20,8 +20,7 @@ import sys
 
 from dynamics.errors import InputError
 from planner.commands.common import UsageError
-from planner.interrupts import Interrupted, handle_interrupts
-from planner.interrupts import pending as pending_interrupt
+from planner.interrupts import Interrupted, handle_interrupts, pending as pending_interrupt
 
 #: Exit status -> meaning (README, "contract").
 EXIT_STATUSES = {
@@ -75,6 +74,11 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _stopped(exc: Interrupted) -> int:
+    print(f"trenchplan: {exc}; stopped", file=sys.stderr)
+    return exc.exit_status
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run one command; returns an exit status of :data:`EXIT_STATUSES`."""
     with handle_interrupts():
@@ -88,8 +92,7 @@ def main(argv: list[str] | None = None) -> int:
             print(f"error: {one_line(str(exc))}", file=sys.stderr)
             return 2
         except Interrupted as exc:
-            print(f"trenchplan: {exc}; stopped", file=sys.stderr)
-            return exc.exit_status
+            return _stopped(exc)
         except BrokenPipeError:
             # Python would complain again when it flushes stdout at exit
             os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
@@ -99,9 +102,7 @@ def main(argv: list[str] | None = None) -> int:
             # reports "wrong number or type of arguments"): then report the interrupt, not the error.
             if pending_interrupt() is None:
                 raise
-            exc = Interrupted(pending_interrupt())
-            print(f"trenchplan: {exc}; stopped", file=sys.stderr)
-            return exc.exit_status
+            return _stopped(Interrupted(pending_interrupt()))
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -46,7 +46,7 @@ from dynamics.rover import WHEEL_POSITIONS
 from .keepout import KeepOut
 from .propagate import TerrainRover, wrap_angle
 from .result import RoutePlan
-from .shorten import Connector, merge, route_cost, shortcut
+from .shorten import Connector, merge, route_cost, set_pose, shortcut
 from .site import Site
 from .traction import traction_table
 from .validity import RouteChecker
@@ -159,9 +159,7 @@ def _ompl_run(is_valid, terrain: TerrainRover, site: Site, start, goal, *, tol, 
     si.setPropagationStepSize(resolution / max_speed)
     si.setMinMaxControlDuration(1, max_control_steps)
     s0 = space.allocState()
-    s0.setX(start[0])
-    s0.setY(start[1])
-    s0.setYaw(start[2])
+    set_pose(s0, start)
     ss.setStartState(s0)
     connector = Connector(ob, max_curvature=max_curvature, reverse=reverse, resolution=resolution,
                           reverse_cost=reverse_cost)

@@ -122,6 +122,13 @@ def _fit_lengths(pa, pb, pieces: list, iterations: int = 4):
     return [(g, k, float(L)) for (g, k, _), L in zip(pieces, lengths)]
 
 
+def set_pose(state, pose) -> None:
+    """Put the pose (x m, y m, yaw rad) into an OMPL SE(2), Dubins or Reeds-Shepp state."""
+    state.setX(float(pose[0]))
+    state.setY(float(pose[1]))
+    state.setYaw(float(pose[2]))
+
+
 def rs_connect(space, is_valid, pa, pb, *, max_curvature: float, resolution: float, scratch, accept=None):
     """Curve pieces from pose ``pa`` to ``pb`` if every pose along the curve is valid, else None.
 
@@ -133,10 +140,8 @@ def rs_connect(space, is_valid, pa, pb, *, max_curvature: float, resolution: flo
     validity checks: a curve it refuses is None.
     """
     sa, sb, si = scratch
-    for state, pose in ((sa, pa), (sb, pb)):
-        state.setX(pose[0])
-        state.setY(pose[1])
-        state.setYaw(pose[2])
+    set_pose(sa, pa)
+    set_pose(sb, pb)
     d = space.distance(sa, sb)
 
     def valid() -> bool:
@@ -180,14 +185,12 @@ class Connector:
         self.scratch = [(sp.allocState(), sp.allocState(), sp.allocState()) for sp in self.spaces]
         self.max_curvature, self.resolution, self.reverse_cost = max_curvature, resolution, reverse_cost
 
-    def distance(self, pa, pb) -> float:
-        """Length [m] of the shortest curve (the first space's), a lower bound of any route's cost."""
-        sa, sb, _ = self.scratch[0]
-        for state, pose in ((sa, pa), (sb, pb)):
-            state.setX(pose[0])
-            state.setY(pose[1])
-            state.setYaw(pose[2])
-        return float(self.spaces[0].distance(sa, sb))
+    def distance(self, pa, pb, space: int = 0) -> float:
+        """Length [m] of the curve in ``self.spaces[space]``; the first's (the shortest) bounds any route's cost."""
+        sa, sb, _ = self.scratch[space]
+        set_pose(sa, pa)
+        set_pose(sb, pb)
+        return float(self.spaces[space].distance(sa, sb))
 
     def __call__(self, is_valid, pa, pb, bound: float = math.inf):
         """The cheapest valid curve's pieces from ``pa`` to ``pb`` costing less than ``bound``, or None.
@@ -207,12 +210,7 @@ class Connector:
 
         best = rs_connect(self.spaces[0], is_valid, pa, pb, scratch=self.scratch[0], accept=below(bound), **kw)
         limit = min(bound, math.inf if best is None else route_cost(best, self.reverse_cost))
-        sa, sb, _ = self.scratch[1]
-        for state, pose in ((sa, pa), (sb, pb)):
-            state.setX(pose[0])
-            state.setY(pose[1])
-            state.setYaw(pose[2])
-        if self.spaces[1].distance(sa, sb) < limit:
+        if self.distance(pa, pb, 1) < limit:
             forward = rs_connect(self.spaces[1], is_valid, pa, pb, scratch=self.scratch[1], accept=below(limit), **kw)
             if forward is not None and route_cost(forward, self.reverse_cost) < limit:
                 best = forward
@@ -250,4 +248,4 @@ def shortcut(is_valid, start, pieces: list, *, max_curvature: float, reverse: bo
     return pieces
 
 
-__all__ = ["merge", "split", "pose_at", "curve_space", "rs_connect", "shortcut", "route_cost", "Connector"]
+__all__ = ["merge", "split", "pose_at", "curve_space", "rs_connect", "shortcut", "route_cost", "Connector", "set_pose"]

@@ -251,12 +251,12 @@ class TaskRun:
     def _rs_distance(self, a, b) -> float:
         from ompl import base as ob
 
+        from planner.routes.shorten import set_pose
+
         space = ob.ReedsSheppStateSpace(1.0 / self.task.routes.max_curvature)
         sa, sb = space.allocState(), space.allocState()
-        for st, p in ((sa, a), (sb, b)):
-            st.setX(float(p[0]))
-            st.setY(float(p[1]))
-            st.setYaw(float(p[2]))
+        set_pose(sa, a)
+        set_pose(sb, b)
         return float(space.distance(sa, sb))
 
     # -- transits -----------------------------------------------------------------
