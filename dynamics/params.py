@@ -68,6 +68,13 @@ class Soil:
         at a slip angle a soil element leaves the rim sideways after crossing
         the wheel's width, so the rim shears it along the heading for at most
         that time. False (the classical kinematics) for the published presets.
+    shear_resultant : bool
+        One Janosi-Hanamoto curve on the resultant of the scaled shear
+        displacements (j_x / K_x, j_y / K_y), so that the shear stress never
+        exceeds the Mohr-Coulomb limit as a vector and points along the scaled
+        displacement (docs/wheel.md, "Shear on the resultant displacement";
+        :func:`dynamics.stress.resultant_fractions`). False (Ishigami's
+        independent directions) for the published presets.
     sideways_contact : bool
         Contact and bulldozing of a wheel whose travel turns sideways
         (docs/wheel.md, "Sideways contact"): the rear of the rim and of the
@@ -99,6 +106,7 @@ class Soil:
     exponent_lateral: float = 0.0
     modulus_lateral: float = 0.0
     side_crossing: bool = False
+    shear_resultant: bool = False
     sideways_contact: bool = False
     name: str = "custom"
     source: str = ""

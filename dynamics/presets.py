@@ -38,15 +38,16 @@ Soils
     K 0.021 m (both directions), density 1330 kg/m^3. Where the model cannot
     take it: the authors tuned the peak-stress angle per slip angle (values
     not given; Ishigami's c1 0.4, c2 0.15 are used), and their 3-D model's
-    contact geometry is approximated by ``sideways_contact`` and
-    ``side_crossing`` (on).
+    contact geometry is approximated by ``sideways_contact``,
+    ``side_crossing`` and ``shear_resultant`` (on).
 ``testbed-calibrated``
     Fitted by ``trenchplan calibrate`` to the 108 trials of
     ``data/wheel_testbed_trials.csv`` (k10-testbed wheel, base testbed-sand,
-    sideways contact and crossing-time limit on; 9 parameters, 4 starts, all
-    reaching the same optimum): k 10237 kN/m^(n+2), K_x 48.3 mm, K_y 36.4 mm,
-    c1 0.258, c2 -0.267, lambda 0.344, n1 0.203, n2 0.629 (braking along the
-    heading), lateral softening a 3.35. The soil's strength and density
+    sideways contact, crossing-time limit and shear on the resultant
+    displacement on; 9 parameters, 4 starts, all reaching the same optimum):
+    k 10755 kN/m^(n+2), K_x 33.2 mm, K_y 33.8 mm, c1 0.298, c2 -0.148,
+    lambda 0.530, n1 0.224, n2 0.827 (braking along the heading), lateral
+    softening a 3.36. The soil's strength and density
     (phi 29 deg, c 1 kPa, 1330 kg/m^3) and n0 1.46 are the authors'
     calibration, not fitted, so the bulldozing terms (frontal and side face)
     carry no fitted parameter. The command, the fit report and the
@@ -111,14 +112,16 @@ SOILS: dict[str, Soil] = {
     "testbed-sand": Soil.from_table(
         phi_deg=29.0, c_kpa=1.0, n=1.46, k_c_table=0.0, k_phi_table=8000.0, K=0.021,
         density=1330.0, exponent_driving=0.01, exponent_braking=0.74, sideways_contact=True, side_crossing=True,
+        shear_resultant=True,
         name="testbed-sand",
         source="the seed paper's authors' calibration of their testbed sand, header of "
         "data/wheel_testbed_trials.csv (robomechanics/3d-terramechanics)",
     ),
     "testbed-calibrated": Soil.from_table(
-        phi_deg=29.0, c_kpa=1.0, n=1.46, k_c_table=0.0, k_phi_table=10237.0, K=0.04827, K_y=0.03639,
-        density=1330.0, c1=0.2578, c2=-0.2673, rebound_ratio=0.3439, exponent_driving=0.20310,
-        exponent_braking=0.62948, modulus_lateral=3.3512, sideways_contact=True, side_crossing=True,
+        phi_deg=29.0, c_kpa=1.0, n=1.46, k_c_table=0.0, k_phi_table=10755.0, K=0.033178, K_y=0.033799,
+        density=1330.0, c1=0.29779, c2=-0.14839, rebound_ratio=0.53017, exponent_driving=0.22386,
+        exponent_braking=0.82677, modulus_lateral=3.3608, sideways_contact=True, side_crossing=True,
+        shear_resultant=True,
         name="testbed-calibrated",
         source="trenchplan calibrate data/wheel_testbed_trials.csv --wheel k10-testbed --soil testbed-sand "
         "--fit k_phi,shear_modulus_x,shear_modulus_y,c1,c2,rebound_ratio,exponent_driving,exponent_braking,"

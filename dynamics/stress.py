@@ -31,6 +31,8 @@ Conventions (decided for the package, stated once here)
   smooth variant uses ``(j / a) (1 - exp(-a / K))``, a = sqrt(j^2 + w^2)
   (:meth:`Ops.odd`), C-infinity at j = 0 (the exact form is only C1 there)
   and within w / (2 K) relative of the exact form everywhere.
+* With ``soil.shear_resultant`` the two directions share one curve on the
+  resultant of the scaled displacements (:func:`resultant_fractions`).
 """
 
 from __future__ import annotations
@@ -226,10 +228,51 @@ def heading_mobilisation(c: Contact, theta, modulus: float, ops: Ops):
     return total
 
 
+def resultant_mobilisation(ux, uy, ops: Ops):
+    """(f_x, f_y) [-]: one Janosi-Hanamoto curve on the resultant u = |(u_x, u_y)| of scaled displacements.
+
+    f_i = u_i (1 - exp(-u)) / u, u_i = j_i / K_i: the mobilised fraction of the
+    Mohr-Coulomb limit is 1 - exp(-u) and the stress points along (u_x, u_y).
+    For u_y = 0 this is Janosi-Hanamoto on j_x alone (and vice versa), with the
+    same slope 1 / K_i at small displacement; unlike independent curves per
+    direction, |(f_x, f_y)| <= 1. Smooth variant: u = sqrt(u_x^2 + u_y^2 + w^2),
+    w = SHEAR_WIDTH_FRACTION / sharpness (the blend of :meth:`Ops.odd`).
+    """
+    if ops.is_smooth:
+        w = SHEAR_WIDTH_FRACTION / ops.sharpness
+        u = ca.sqrt(ux * ux + uy * uy + w * w)
+        g = -ca.expm1(-u) / u
+    else:
+        u = ca.sqrt(ux * ux + uy * uy)
+        g = ca.if_else(u > 0, -ca.expm1(-u) / ca.fmax(u, 1e-300), 1.0)
+    return ux * g, uy * g
+
+
+def resultant_fractions(soil: Soil, c: Contact, theta, jx, jy, ops: Ops):
+    """(f_x, f_y) [-] with ``soil.shear_resultant`` (docs/wheel.md, "Shear on the resultant displacement").
+
+    Each element across the width (the crossing-time limit, :func:`heading_mobilisation`)
+    has its own j_x and the common j_y; the fractions are their mean across the width.
+    """
+    kx, ky = soil.shear_modulus_x, soil.shear_modulus_y
+    if c.crossing_length == 0:
+        return resultant_mobilisation(jx / kx, jy / ky, ops)
+    ground = ground_travel(c, theta)
+    fx = fy = 0.0
+    for eta, w in zip(_ETA_NODES, _ETA_WEIGHTS):
+        jx_eta = rim_travel(c, theta, float(eta) * c.crossing_length) - ground
+        ax, ay = resultant_mobilisation(jx_eta / kx, jy / ky, ops)
+        fx, fy = fx + float(w) * ax, fy + float(w) * ay
+    return fx, fy
+
+
 def shear_stresses(soil: Soil, c: Contact, theta, sigma, ops: Ops):
     """(tau_x, tau_y) [Pa] at theta for the normal stress sigma there (Mohr-Coulomb limit)."""
     jx, jy = shear_displacement(c, theta)
     limit = soil.cohesion + sigma * ca.tan(soil.friction_angle)
+    if soil.shear_resultant:
+        fx, fy = resultant_fractions(soil, c, theta, jx, jy, ops)
+        return limit * fx, limit * fy
     if c.crossing_length == 0:
         fx = mobilised_fraction(jx, soil.shear_modulus_x, ops)
     else:

@@ -133,6 +133,7 @@ class SoilSpec(_Model):
     modulus_lateral: Real | None = None
     sideways_contact: Annotated[bool, Strict()] | None = None
     side_crossing: Annotated[bool, Strict()] | None = None
+    shear_resultant: Annotated[bool, Strict()] | None = None
     name: str | None = None
     source: str | None = None
 

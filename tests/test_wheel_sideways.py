@@ -232,7 +232,8 @@ def test_a_wheel_dragged_sideways_shears_along_its_heading_only_as_it_spins(mode
     """At 90 deg the heading shear comes from r omega over the crossing time: none when locked, rising with spin."""
     s = np.array([-1.0, -0.7, -0.5, 0.0, 0.5, 0.9])
     kw = dict(slip_ratio=s, slip_angle=np.pi / 2, sinkage=0.05, model=model)
-    sand = SAND.replace(c2=0.0, exponent_driving=0.0)  # at 90 deg only the spin then depends on s
+    # at 90 deg only the spin then depends on s; independent directions, so that the lateral shear is untouched
+    sand = SAND.replace(c2=0.0, exponent_driving=0.0, shear_resultant=False)
     on = evaluate_wheel(sand, WHEEL, **kw)
     off = evaluate_wheel(sand.replace(side_crossing=False), WHEEL, **kw)
     # locked: no shear along the heading (up to the spin-ratio floor 1e-3: rho l = 0.05 mm of travel)
