@@ -323,9 +323,18 @@ def ipopt_options(options: tuple) -> dict:
             "ipopt.acceptable_iter": 10, "ipopt.mu_strategy": "adaptive"}
 
 
+def station_derivatives(key: StructureKey) -> dict[str, ca.Function]:
+    """The per-station SX Functions of ``key``'s structure (value, Jacobian, gradient, Hessian), cached.
+
+    What ``solver.compile`` compiles to C (:func:`planner.compiled.compile_all`); the
+    benchmarks time that compilation on these.
+    """
+    return _stage_derivatives(key.stage, key.layout.rows)
+
+
 def station_function(key: StructureKey) -> ca.Function:
     """(x scaled, target, w, speed, coef, sharpness) -> (f_k, g_k): one station's objective share and rows (SX)."""
-    return _stage_derivatives(key.stage, key.layout.rows)["value"]
+    return station_derivatives(key)["value"]
 
 
 def nlp_options(problem: Problem) -> tuple:
@@ -434,5 +443,5 @@ def schedule_objective(problem: Problem, s_t, beta_t, s_d, *, exact: bool = Fals
 
 
 __all__ = ["Z_SCALE", "MIN_SINKAGE", "ROUGH_TOL", "ROUGH_OBJ_CHANGE", "VARIABLES", "Layout", "StructureKey",
-           "structure_key", "NLP", "build_nlp", "nlp_options", "ipopt_options", "station_function", "smoothness", "objective_terms_function",
+           "structure_key", "NLP", "build_nlp", "nlp_options", "ipopt_options", "station_function", "station_derivatives", "smoothness", "objective_terms_function",
            "schedule_objective"]

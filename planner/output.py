@@ -118,7 +118,8 @@ def summary_line(result: Result) -> str:
 
 
 def solve_spec_file(spec_path: str | Path, out_dir: str | Path, *, progress: bool = False,
-                    plots: bool = True, solve=None, trench_model: str | None = None) -> tuple[Result, dict[str, Path]]:
+                    plots: bool = True, solve=None, trench_model: str | None = None,
+                    compile: bool | None = None) -> tuple[Result, dict[str, Path]]:
     """Load a YAML spec, solve it, write result.json, schedule.csv and (``plots``) the PNGs into ``out_dir``.
 
     The one library call behind ``trenchplan solve`` and each problem of
@@ -128,7 +129,8 @@ def solve_spec_file(spec_path: str | Path, out_dir: str | Path, *, progress: boo
     written last (:func:`write_result`). ``solve(problem, progress=...) -> Result``
     replaces :func:`planner.schedule.solve` (the batch passes one that keeps a
     built :class:`planner.schedule.ScheduleSolver` per structure). ``trench_model``
-    (``"reference"`` or ``"paper"``) overrides the spec's.
+    (``"reference"`` or ``"paper"``) overrides the spec's, and so does ``compile``
+    (``solver.compile``: the station derivatives compiled to C, :mod:`planner.compiled`).
     """
     from planner.spec import load_problem
 
@@ -136,6 +138,8 @@ def solve_spec_file(spec_path: str | Path, out_dir: str | Path, *, progress: boo
     problem = load_problem(spec_path)  # bad input fails here, before the solver is even imported
     if trench_model is not None:
         problem = dataclasses.replace(problem, trench_model=check_trench_model(trench_model))
+    if compile is not None:
+        problem = dataclasses.replace(problem, solver=dataclasses.replace(problem.solver, compile=bool(compile)))
     if solve is None:
         from planner.schedule import solve
 

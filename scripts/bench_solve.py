@@ -175,10 +175,9 @@ def compile_times(problem: Problem) -> dict:
     import tempfile
 
     from planner.compiled import compile_all
-    from planner.nlp import _stage_derivatives
+    from planner.nlp import station_derivatives
 
-    key = structure_key(problem)
-    fns = _stage_derivatives(key.stage, key.layout.rows)
+    fns = station_derivatives(structure_key(problem))
     with tempfile.TemporaryDirectory() as tmp:
         out = {}
         for run in ("cold", "warm"):

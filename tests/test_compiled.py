@@ -100,3 +100,51 @@ def test_without_a_working_compiler_one_warning_and_the_sx_function(tmp_path, mo
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("trenchplan: warning: solver.compile:")
     assert list(tmp_path.iterdir()) == []  # no half-written file left
+
+
+class _Seen(Exception):
+    """Raised by a stand-in solve to hand the problem it was given back to the test."""
+
+
+@pytest.mark.parametrize("flag, expected", [(None, False), (True, True), (False, False)])
+def test_solve_spec_file_compile_overrides_the_spec(tmp_path, flag, expected):
+    from planner.output import solve_spec_file
+    from tests.test_cli_solve import PROBLEMS
+
+    def seen(problem, progress=False):
+        raise _Seen(problem)
+
+    with pytest.raises(_Seen) as info:
+        solve_spec_file(PROBLEMS / "depth-ramp.yaml", tmp_path, plots=False, solve=seen, compile=flag)
+    assert info.value.args[0].solver.compile is expected
+
+
+def test_the_solve_command_takes_compile_and_no_compile(monkeypatch, tmp_path):
+    import planner.output as output
+    from planner.cli import main
+    from tests.test_cli_solve import PROBLEMS
+
+    got = []
+
+    def fake(spec, out, **kw):
+        got.append(kw["compile"])
+        raise SystemExit(0)
+
+    monkeypatch.setattr(output, "solve_spec_file", fake)
+    for extra, want in (([], None), (["--compile"], True), (["--no-compile"], False)):
+        with pytest.raises(SystemExit):
+            main(["solve", str(PROBLEMS / "depth-ramp.yaml"), "--out", str(tmp_path / "o"), *extra])
+        assert got[-1] is want
+
+
+def test_a_task_takes_the_compile_override(tmp_path, monkeypatch):
+    import planner.tasks as tasks
+    from tests.test_cli_solve import PROBLEMS
+
+    def seen(task, on_record=None):
+        raise _Seen(task)
+
+    monkeypatch.setattr(tasks, "plan_task", seen)
+    with pytest.raises(_Seen) as info:
+        tasks.solve_task_file(PROBLEMS / "ramp.yaml", tmp_path, plots=False, compile=True)
+    assert info.value.args[0].solver.compile is True

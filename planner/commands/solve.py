@@ -1,8 +1,10 @@
-"""``trenchplan solve SPEC.yaml --out DIR [--progress] [--trench-model reference|paper]``: solve a spec, write
-result.json, schedule.csv, PNGs.
+"""``trenchplan solve SPEC.yaml --out DIR [--progress] [--trench-model reference|paper] [--compile]``: solve a
+spec, write result.json, schedule.csv, PNGs.
 
 ``--trench-model`` overrides the spec's ``trench_model`` (default reference: the
-authors' implementation); result.json records the reading used.
+authors' implementation); result.json records the reading used. ``--compile`` /
+``--no-compile`` override the spec's ``solver.compile`` (the station derivatives
+compiled to C once per structure and machine, :mod:`planner.compiled`).
 
 A ``task:`` spec (cable_burial, ramp) is carried out pass by pass instead (:mod:`planner.tasks`):
 result.json, terrain.npz and the task PNGs.
@@ -27,6 +29,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="show solver progress on stderr (a task: one line per completed step)")
     p.add_argument("--no-plots", action="store_true", help="write result.json and schedule.csv only")
     add_trench_model_argument(p, "the spec's trench_model, else reference")
+    p.add_argument("--compile", action=argparse.BooleanOptionalAction, default=None,
+                   help="compile the NLP's station derivatives to C with the system compiler (cached; "
+                        "4-7 s once, then 1.2-3x faster solves); default: the spec's solver.compile, else off")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -34,14 +39,15 @@ def run(args: argparse.Namespace) -> int:
 
     if is_task_file(args.spec):  # task: cable_burial | ramp (multi-pass, planner.tasks)
         task_result, paths = solve_task_file(args.spec, args.out, plots=not args.no_plots,
-                                             trench_model=args.trench_model, progress=args.progress)
+                                             trench_model=args.trench_model, progress=args.progress,
+                                             compile=args.compile)
         print(task_result.summary_line())
         print(f"wrote {', '.join(str(p) for p in paths.values())}")
         return 0 if task_result.success else 1
     from planner.output import solve_spec_file, summary_line
 
     result, paths = solve_spec_file(args.spec, args.out, progress=args.progress, plots=not args.no_plots,
-                                    trench_model=args.trench_model)
+                                    trench_model=args.trench_model, compile=args.compile)
     print(summary_line(result))
     print(f"wrote {', '.join(str(p) for p in paths.values())}")
     return 0 if result.success else 1

@@ -95,12 +95,13 @@ def load_task(path: str | Path) -> Task:
 
 
 def solve_task_file(spec_path: str | Path, out_dir: str | Path, *, plots: bool = True,
-                    trench_model: str | None = None, progress: bool = False) -> tuple[TaskResult, dict]:
+                    trench_model: str | None = None, progress: bool = False,
+                    compile: bool | None = None) -> tuple[TaskResult, dict]:
     """Load a task spec, carry it out, write terrain.npz, (``plots``) the PNGs and result.json into ``out_dir``.
 
     The library call behind ``trenchplan solve`` for ``task:`` specs; an output folder that
     cannot be written and an invalid spec fail before any work. ``trench_model`` overrides
-    the spec's reading of the trench model.
+    the spec's reading of the trench model, ``compile`` its ``solver.compile``.
     """
     from dataclasses import replace
 
@@ -110,6 +111,8 @@ def solve_task_file(spec_path: str | Path, out_dir: str | Path, *, plots: bool =
     task = load_task(spec_path)
     if trench_model is not None:
         task = replace(task, trench_model=trench_model)
+    if compile is not None:
+        task = replace(task, solver=replace(task.solver, compile=bool(compile)))
     on_record = None
     if progress:
         import itertools
