@@ -54,16 +54,6 @@ def test_zero_displacement_is_zero_stress():
 
 
 @pytest.mark.parametrize("model", MODELS)
-def test_nothing_changes_without_slip_angle(model):
-    """At beta = 0, j_y = 0: the resultant law is Janosi-Hanamoto along the heading, as before."""
-    kw = dict(slip_ratio=np.linspace(-1, 0.9, 7), slip_angle=0.0, sinkage=0.03, model=model)
-    on = evaluate_wheel(SAND, WHEEL, **kw)
-    off = evaluate_wheel(SAND.replace(shear_resultant=False), WHEEL, **kw)
-    for k in off:
-        np.testing.assert_allclose(on[k], off[k], rtol=1e-12, atol=1e-12)
-
-
-@pytest.mark.parametrize("model", MODELS)
 def test_a_locked_wheels_lateral_force_grows_from_zero_with_slip_angle(model):
     """A locked wheel slides along its travel: the lateral shear grows with beta instead of jumping in at once.
 

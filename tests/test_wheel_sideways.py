@@ -202,11 +202,13 @@ def test_crossing_time_limit_is_off_for_the_published_presets():
         assert c.crossing_length == (WHEEL.width if name.startswith("testbed") else 0.0), name
 
 
+@pytest.mark.parametrize("switch", ["side_crossing", "shear_resultant"])
 @pytest.mark.parametrize("model", MODELS)
-def test_crossing_time_limit_changes_nothing_without_slip_angle(model):
+def test_slip_angle_switches_change_nothing_without_slip_angle(model, switch):
+    """The crossing-time limit, and the shear on the resultant displacement (j_y = 0 at beta = 0)."""
     kw = dict(slip_ratio=np.linspace(-1, 0.9, 7), slip_angle=0.0, sinkage=0.03, model=model)
     on = evaluate_wheel(SAND, WHEEL, **kw)
-    off = evaluate_wheel(SAND.replace(side_crossing=False), WHEEL, **kw)
+    off = evaluate_wheel(SAND.replace(**{switch: False}), WHEEL, **kw)
     for k in off:
         np.testing.assert_allclose(on[k], off[k], rtol=1e-12, atol=1e-12)
 
