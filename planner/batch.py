@@ -31,8 +31,14 @@ Backends
   One lane per worker thread, one problem in flight per lane (sent to the
   lane's worker), so a problem's time counts from its start; one over
   ``timeout`` is recorded and cancelled, and on the run's own LocalCluster its
-  worker process is ended (its nanny starts a new one); on a shared cluster it
-  is left to finish.
+  worker process is ended (its nanny starts a new one). On a shared cluster it
+  is left to finish, so there a problem is an attempt with a token file
+  ``DIR/<name>/.attempt-<run id>``: its worker writes into a staging folder
+  ``DIR/.<name>.XXXX.part/`` and moves the files into ``DIR/<name>/`` (then
+  ``batch.json``) only if it removes the token first; the client records the
+  timeout only if it removes it first (else it waits for the committing worker).
+  A late result is discarded, not recorded: the run has already reported the
+  timeout (summary.csv), and the local pool gives none; a rerun redoes it.
 
 Failures: a spec that does not validate, a solver exception, a dead worker or a
 timeout is recorded (status ``error`` / ``timeout`` with the one-line reason)
@@ -51,22 +57,28 @@ import io
 import json
 import math
 import os
+import shutil
 import sys
+import tempfile
 import threading
 import time
 import traceback
 from collections import OrderedDict, deque
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Callable, Iterable
 
 from dynamics.errors import InputError
-from planner.interrupts import Interrupted, check as check_interrupt
+from planner.interrupts import Interrupted, check as check_interrupt, deferred
 from planner.io import atomic_write_json, atomic_write_text, check_output_dir, remove_file
 from planner.spec import SpecError
 
 #: Per-problem record written last into DIR/<name>/ (the "done" marker).
 RECORD = "batch.json"
+#: A shared-cluster attempt: its token file in DIR/<name>/ (``.attempt-<run id>``), and the suffix of the
+#: staging folder DIR/.<name>.XXXX.part/ its worker writes into.
+ATTEMPT_PREFIX = ".attempt-"
+STAGE_SUFFIX = ".part"
 SUMMARY_CSV = "summary.csv"
 #: Built solvers kept per worker thread (least recently used dropped first).
 MAX_CACHED_SOLVERS = 32
@@ -251,15 +263,29 @@ def in_pool_worker(fn: Callable, *args):
         raise  # not reached
 
 
-def solve_job(job: Job, plots: bool = False, warm_start: bool = False) -> dict:
+def solve_job(job: Job, plots: bool = False, warm_start: bool = False, attempt: str = "") -> dict:
     """Solve one problem in this process, write its files and its record; return the record.
 
     Never raises for a problem's own failure: it is recorded as ``error`` with one line.
+
+    ``attempt`` (a shared Dask cluster, whose workers go on after a timeout) is the
+    path of the attempt's token file, made by the client: the files are written into
+    a staging folder beside ``job.out`` and moved into place only by the one of
+    worker and client that removes the token first (:func:`_commit`); a worker
+    that loses (the client recorded a timeout or was interrupted meanwhile)
+    discards its files and leaves the folder alone.
     """
     os.environ["OMP_NUM_THREADS"] = "1"  # for libraries loaded from here on (spawned workers inherit it)
+    if attempt:
+        return _solve_staged(job, plots, warm_start, Path(attempt))
+    remove_file(Path(job.out) / RECORD)  # an old record must not vouch for files about to be replaced
+    return _write(_solve_record(job, plots, warm_start), job)
+
+
+def _solve_record(job: Job, plots: bool, warm_start: bool) -> dict:
+    """Solve ``job`` writing its files into ``job.out``; its record with the times (not written)."""
     t0, started, cpu0 = time.perf_counter(), time.time(), time.process_time()
     _local.built = False
-    remove_file(Path(job.out) / RECORD)  # an old record must not vouch for files about to be replaced
     if job.error:
         rec = failure_record(job, "error", job.error)
     else:
@@ -275,7 +301,57 @@ def solve_job(job: Job, plots: bool = False, warm_start: bool = False) -> dict:
     rec["started_at"], rec["finished_at"] = started, time.time()  # unix time [s], for the benchmark's gaps
     rec["solver_built"] = bool(getattr(_local, "built", False))
     rec["worker"] = f"{os.uname().nodename}:{os.getpid()}"
+    return rec
+
+
+def _solve_staged(job: Job, plots: bool, warm_start: bool, token: Path) -> dict:
+    """:func:`solve_job` on a shared cluster: solve into ``DIR/.<name>.XXXX.part/``, commit only with the token.
+
+    The problem's folder is not touched until the commit, so a late finisher
+    leaves the client's record (``timeout``) and the files beside it as they are;
+    the staging folder is removed on every path (an exception, a discarded result).
+    """
+    if not token.exists():  # recorded (timed out, interrupted) before it started: nothing to do
+        return _discarded(job)
+    final = Path(job.out)
+    final.parent.mkdir(parents=True, exist_ok=True)
+    with deferred():  # created and known, or not created
+        stage = Path(tempfile.mkdtemp(prefix=f".{final.name}.", suffix=STAGE_SUFFIX, dir=final.parent))
+    try:
+        rec = _solve_record(replace(job, out=str(stage)), plots, warm_start)
+        if not _take(token):
+            return _discarded(job)
+        return _commit(rec, job, stage)
+    finally:
+        shutil.rmtree(stage, ignore_errors=True)
+
+
+def _take(token: Path) -> bool:
+    """Remove an attempt's token: True for the one caller that removed it (worker or client), False for the other.
+
+    The unlink is atomic on a POSIX file system (and on NFS): of a worker
+    committing its files and the client recording a timeout, exactly one goes ahead.
+    """
+    try:
+        os.unlink(token)
+    except FileNotFoundError:
+        return False
+    return True
+
+
+def _commit(rec: dict, job: Job, stage: Path) -> dict:
+    """Move a staged problem's files into ``job.out`` (result.json last of them), then write its record."""
+    out = Path(job.out)
+    remove_file(out / RECORD)  # the old record and answer go first: the folder reads "not done" until the end
+    remove_file(out / "result.json")
+    for f in sorted(stage.iterdir(), key=lambda f: f.name == "result.json"):
+        os.replace(f, out / f.name)
     return _write(rec, job)
+
+
+def _discarded(job: Job) -> dict:
+    """The record a late finisher returns (to a cancelled future, not written): its result was discarded."""
+    return failure_record(job, "timeout", "recorded as stopped before it finished: its result was discarded")
 
 
 def solve_spec(job: Job, *, plots: bool = False, warm_start: bool = False) -> dict:
@@ -506,6 +582,13 @@ def run_dask(jobs: list[Job], done: Callable[[dict], None], client, *, owned: bo
     A lane's problems go to its worker (loose restriction: another worker may
     take them if it is gone), so the worker's solver cache serves the lane's
     structures; ``done(record)`` as each ends.
+
+    On a shared cluster (not ``owned``) a timed-out problem's worker cannot be
+    ended, so each problem runs as an attempt with a token file (``DIR/<name>/.attempt-<run id>``,
+    :func:`solve_job`): a timeout is recorded only if the client removes the token
+    before the worker does (else the worker is committing its answer and the
+    client waits for it), and a late finisher then discards its files. An
+    interrupted run removes the tokens of its problems in flight likewise.
     """
     import uuid
 
@@ -522,11 +605,20 @@ def run_dask(jobs: list[Job], done: Callable[[dict], None], client, *, owned: bo
     lanes = Lanes(jobs, len(addrs))
     active: dict = {}  # future -> (lane, job, start time)
     run_id = uuid.uuid4().hex[:8]
+    shared = not owned
+
+    def token(job: Job) -> Path:
+        return Path(job.out) / f"{ATTEMPT_PREFIX}{run_id}"
 
     def submit(lane: int) -> None:
         job = lanes.next(lane)
         if job is not None:
-            fut = client.submit(solve_job, job, plots, warm_start, key=f"trenchplan-{job.name}-{run_id}",
+            attempt = ""
+            if shared:
+                token(job).parent.mkdir(parents=True, exist_ok=True)
+                token(job).touch(exist_ok=False)
+                attempt = str(token(job))
+            fut = client.submit(solve_job, job, plots, warm_start, attempt, key=f"trenchplan-{job.name}-{run_id}",
                                 pure=False, retries=0, workers=[addrs[lane % len(addrs)]], allow_other_workers=True)
             active[fut] = (lane, job, time.monotonic())
 
@@ -541,10 +633,15 @@ def run_dask(jobs: list[Job], done: Callable[[dict], None], client, *, owned: bo
             free = []
             for fut in finished:
                 lane, job, _ = active.pop(fut)
+                error = None
                 try:
                     rec = fut.result()
                 except Exception as exc:  # noqa: BLE001 - a lost worker, an unpicklable result...
-                    rec = _write(failure_record(job, "error", _one_line(exc)), job)
+                    error = _one_line(exc)
+                if shared and _take(token(job)):  # its worker did not commit: nothing of it is in the folder
+                    rec = _write(failure_record(job, "error", error or "the worker did not write its files"), job)
+                elif error is not None:  # on a shared cluster the worker committed: keep the record it wrote
+                    rec = (_recorded(job) if shared else None) or _write(failure_record(job, "error", error), job)
                 done(rec)
                 free.append(lane)
             now = time.monotonic()
@@ -554,6 +651,9 @@ def run_dask(jobs: list[Job], done: Callable[[dict], None], client, *, owned: bo
                 hosts = []
                 for fut in late:
                     lane, job, _ = active.pop(fut)
+                    if shared and not _take(token(job)):
+                        active[fut] = (lane, job, math.inf)  # it finished first and is committing: wait for it
+                        continue
                     fut.cancel()
                     done(_write(failure_record(job, "timeout", _timeout_message(timeout)), job))
                     hosts += [w for w, keys in running.items() if fut.key in keys]
@@ -564,8 +664,18 @@ def run_dask(jobs: list[Job], done: Callable[[dict], None], client, *, owned: bo
             for lane in free:
                 submit(lane)
     finally:
-        for fut in active:
+        for fut, (_, job, _) in active.items():
             fut.cancel()
+            if shared:
+                _take(token(job))  # its worker, if it goes on, discards its result: the folder stays as it is
+
+
+def _recorded(job: Job) -> dict | None:
+    """The record in ``job``'s folder (None if there is none or it does not read)."""
+    try:
+        return json.loads((Path(job.out) / RECORD).read_text())
+    except (OSError, ValueError):
+        return None
 
 
 def _warm_plugin_class():

@@ -287,3 +287,45 @@ def test_a_task_beside_single_pass_specs_and_its_rerun(tmp_path):
     assert by["base"]["status"] == "success"
     again = run_batch([task, spec], out, workers=1, progress=False, summary_plots=False)
     assert again.skipped == 2  # a task's answer (here: out of reach in one pass) is not redone
+
+
+def _leftovers(out: Path) -> list[str]:
+    """Hidden entries (staging folders, attempt tokens, temporary files) anywhere under ``out``."""
+    return sorted(str(p.relative_to(out)) for p in out.rglob(".*"))
+
+
+def test_a_late_finisher_on_a_shared_cluster_leaves_its_folder_as_recorded(tmp_path):
+    """A shared cluster's worker is not ended on a timeout: the solve finishes later and must not write into the
+    folder the client recorded as timed out; a rerun redoes the problem. The cluster is in this process and is
+    passed by its address, so the batch treats it as someone else's (owned=False: no worker is ended)."""
+    pytest.importorskip("distributed")
+    import logging
+
+    from distributed import LocalCluster
+
+    spec = _write(tmp_path, "base.yaml", BASE)
+    out = tmp_path / "out"
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=False, protocol="tcp", host="127.0.0.1",
+                      dashboard_address=None, silence_logs=logging.ERROR) as cluster:
+        worker = next(iter(cluster.workers.values()))
+        # recorded at the first poll (0.2 s): building and solving the problem takes ~0.7 s, dispatching it ms
+        first = run_batch([spec], out, scheduler=cluster.scheduler_address, timeout=0.1, progress=False,
+                          summary_plots=False)
+        assert first.records[0]["status"] == "timeout"
+        deadline = time.monotonic() + 120
+        while worker.state.tasks and time.monotonic() < deadline:  # the cancelled solve runs on: wait for its end
+            time.sleep(0.05)
+        assert worker.state.executed_count == 1 and not worker.state.tasks  # it ran, late, and has ended
+        record = json.loads((out / "base" / RECORD).read_text())
+        assert record["status"] == _rows(out)["base"]["status"] == "timeout"  # the folder says what the run said
+        assert not (out / "base" / "result.json").exists() and not (out / "base" / "schedule.csv").exists()
+        assert _leftovers(out) == []
+        bad = _write(tmp_path, "range.yaml", BASE.replace("speed: 0.03", "speed: 30"))  # an error, staged too
+        again = run_batch([spec, bad], out, scheduler=cluster.scheduler_address, progress=False, summary_plots=False)
+    assert again.skipped == 0 and [r["status"] for r in again.records] == ["success", "error"]
+    assert json.loads((out / "range" / RECORD).read_text())["status"] == "error"
+    assert not (out / "range" / "result.json").exists()
+    assert again.records[0]["solver_built"] is False  # the late solve had built it in that worker: it did run
+    assert json.loads((out / "base" / RECORD).read_text())["status"] == "success"
+    assert read_result(out / "base" / "result.json").status == "success"
+    assert (out / "base" / "schedule.csv").is_file() and _leftovers(out) == []
