@@ -20,6 +20,11 @@ sample is within ``h / sqrt(2)`` of the sample: masks are dilated by
 distance (``cable_half_width + rho + h / sqrt(2)``). Conservative by at most
 about ``rho - b / 2 + 2 h`` (10 mm + 2 h for the K10 mini wheel): a wheel may be
 rejected that far from a trench edge, never accepted inside one.
+
+``exempt`` (a node mask) takes nodes out of the trench and pile masks before the
+dilation: the working passes' leads are checked with the pass's own tracks
+exempt (:meth:`planner.tasks.work.TaskRun.own_nodes`); the cable corridor is
+never exempt.
 """
 
 from __future__ import annotations
@@ -56,7 +61,7 @@ def _dilate(mask: np.ndarray, radius_cells: float) -> np.ndarray:
     return out
 
 
-def _distance_to_polyline(px: np.ndarray, py: np.ndarray, route: np.ndarray) -> np.ndarray:
+def distance_to_polyline(px: np.ndarray, py: np.ndarray, route: np.ndarray) -> np.ndarray:
     """Euclidean distance [m] of points to a polyline (its segments, ends included)."""
     d = np.full(px.shape, np.inf)
     for (ax, ay), (bx, by) in zip(route[:-1], route[1:]):
@@ -85,6 +90,8 @@ class KeepOut:
         Laid cable polyline [m], N >= 2.
     cable_half_width : float
         Half-width of the corridor around the cable that no non-trenching wheel may touch [m], >= 0.
+    exempt : bool array (nx, ny) or None
+        Nodes that count as neither trench nor pile (a pass's own tracks, for its leads); None: none.
     """
 
     height_map: HeightMap
@@ -93,6 +100,7 @@ class KeepOut:
     pile_height: float = 0.005
     cable_route: np.ndarray | None = None
     cable_half_width: float = 0.05
+    exempt: np.ndarray | None = None
 
     def __post_init__(self):
         if not isinstance(self.height_map, HeightMap):
@@ -120,6 +128,13 @@ class KeepOut:
                                      "finite values", "m")
             route.setflags(write=False)
             object.__setattr__(self, "cable_route", route)
+        if self.exempt is not None:
+            exempt = np.array(self.exempt, dtype=bool)
+            if exempt.shape != self.height_map.z.shape:
+                raise ParameterError("keepout.exempt rows", exempt.shape[0] if exempt.ndim else 0,
+                                     f"shape {self.height_map.z.shape} (the height map's)")
+            exempt.setflags(write=False)
+            object.__setattr__(self, "exempt", exempt)
 
     @staticmethod
     def flat(x_range, y_range, spacing: float = 0.01, height: float = 0.0) -> "KeepOut":
@@ -127,9 +142,12 @@ class KeepOut:
         return KeepOut(HeightMap.flat(x_range, y_range, spacing, height))
 
     def node_masks(self) -> tuple[np.ndarray, np.ndarray]:
-        """(open trench, pile) boolean node masks (nx, ny), undilated."""
+        """(open trench, pile) boolean node masks (nx, ny), undilated, without the ``exempt`` nodes."""
         z, z0 = self.height_map.z, self.initial_z
-        return z < z0 - self.trench_depth, z > z0 + self.pile_height
+        trench, pile = z < z0 - self.trench_depth, z > z0 + self.pile_height
+        if self.exempt is not None:
+            trench, pile = trench & ~self.exempt, pile & ~self.exempt
+        return trench, pile
 
     def prepare(self, wheel: Wheel, pad: float = 0.0) -> "KeepOutGrid":
         """Dilated masks for lookups at :meth:`KeepOutGrid.wheel_offsets` of a wheel of this size.
@@ -139,18 +157,46 @@ class KeepOut:
         """
         hm = self.height_map
         h = hm.spacing
-        n = max(1, math.ceil(2 * wheel.radius / wheel.width - 1e-9))
-        piece = 2 * wheel.radius / n
-        rho = 0.5 * math.hypot(piece, wheel.width) + pad
+        offsets, rho = self.lookup(wheel, pad)
         trench, pile = self.node_masks()
         r_cells = (rho + 1.5 * math.sqrt(2) * h) / h
         code = (_dilate(trench, r_cells).astype(np.uint8) * TRENCH) | (_dilate(pile, r_cells).astype(np.uint8) * PILE)
         if self.cable_route is not None:
             X, Y = np.meshgrid(hm.x_nodes, hm.y_nodes, indexing="ij")
-            near = _distance_to_polyline(X, Y, self.cable_route) <= self.cable_half_width + rho + h / math.sqrt(2)
+            near = distance_to_polyline(X, Y, self.cable_route) <= self.cable_half_width + rho + h / math.sqrt(2)
             code |= near.astype(np.uint8) * CABLE
-        offsets = tuple(-wheel.radius + (k + 0.5) * piece for k in range(n))
         return KeepOutGrid(hm.x0, hm.y0, h, code.shape[0], code.shape[1], code.tobytes(), offsets)
+
+    @staticmethod
+    def lookup(wheel: Wheel, pad: float = 0.0) -> tuple[tuple, float]:
+        """(along-heading lookup offsets [m] from the wheel's centre, half-diagonal ``rho`` [m] of a piece + pad)."""
+        n = max(1, math.ceil(2 * wheel.radius / wheel.width - 1e-9))
+        piece = 2 * wheel.radius / n
+        return tuple(-wheel.radius + (k + 0.5) * piece for k in range(n)), 0.5 * math.hypot(piece, wheel.width) + pad
+
+    def seen_nodes(self, wheel: Wheel, centre_poses) -> np.ndarray:
+        """Nodes (nx, ny) the trench and pile lookups can see from a wheel moving along ``centre_poses``.
+
+        ``centre_poses`` (N, 3): the wheel's centre [m] and heading [rad]. A node is seen
+        when it lies within the dilation radius ``rho + 1.5 sqrt(2) h`` of the path of one
+        of the wheel's lookup points (the poses joined by straight segments), plus ``h / sqrt(2)``
+        (a lookup reads the node nearest to its point): only there can a trench or pile node
+        make :meth:`prepare`'s masks reject the wheel on its way.
+        """
+        hm, c = self.height_map, np.asarray(centre_poses, dtype=float)
+        offsets, rho = self.lookup(wheel)
+        reach = rho + 2 * math.sqrt(2) * hm.spacing
+        X, Y = np.meshgrid(hm.x_nodes, hm.y_nodes, indexing="ij")
+        seen = np.zeros(X.shape, dtype=bool)
+        heading = np.column_stack([np.cos(c[:, 2]), np.sin(c[:, 2])])
+        for u in offsets:
+            pts = c[:, :2] + u * heading
+            box = ((X >= pts[:, 0].min() - reach) & (X <= pts[:, 0].max() + reach)
+                   & (Y >= pts[:, 1].min() - reach) & (Y <= pts[:, 1].max() + reach))
+            d = distance_to_polyline(X[box], Y[box], pts) if len(pts) > 1 else np.hypot(X[box] - pts[0, 0],
+                                                                                          Y[box] - pts[0, 1])
+            seen[box] |= d <= reach
+        return seen
 
 
 @dataclass(frozen=True, eq=False)
@@ -191,4 +237,4 @@ def describe(code: int) -> str:
     return " and ".join(REASONS[b] for b in (TRENCH, PILE, CABLE) if code & b)
 
 
-__all__ = ["TRENCH", "PILE", "CABLE", "REASONS", "KeepOut", "KeepOutGrid", "describe"]
+__all__ = ["TRENCH", "PILE", "CABLE", "REASONS", "KeepOut", "KeepOutGrid", "describe", "distance_to_polyline"]

@@ -86,16 +86,25 @@ class RouteChecker:
         why = self.site.footprint_violation(self.footprint, x, y, yaw)
         if why is not None:
             return f"rover footprint {why}"
-        c, s = math.cos(yaw), math.sin(yaw)
         points = self.terrain.wheel_points(x, y, yaw)
-        for p in self.checked:
-            code = self.grid.wheel_code(*points[p], c, s)
-            if code:
-                return f"wheel {p} enters the {describe(code)}"
+        why = self.wheel_violation(x, y, yaw, points)
+        if why is not None:
+            return why
         theta, margin = self.traction(x, y, yaw, points)
         if not margin >= self.traction_margin:
             return (f"traction margin lost on the local slope: {math.degrees(theta):.1f} deg along the heading, "
                     f"margin {margin:.3g} N < {self.traction_margin:.3g} N")
+        return None
+
+    def wheel_violation(self, x: float, y: float, yaw: float, points: dict | None = None) -> str | None:
+        """Check 2 alone: None if no checked wheel touches the keep-out, else which wheel enters what."""
+        c, s = math.cos(yaw), math.sin(yaw)
+        if points is None:
+            points = self.terrain.wheel_points(x, y, yaw)
+        for p in self.checked:
+            code = self.grid.wheel_code(*points[p], c, s)
+            if code:
+                return f"wheel {p} enters the {describe(code)}"
         return None
 
     def is_valid(self, x: float, y: float, yaw: float) -> bool:

@@ -50,6 +50,7 @@ LEAD_STEP = 0.01
 LEAD_MARGIN = 0.05
 
 
+
 @dataclass
 class PassRecord:
     """One step of a task (SI): a working pass, a transit, or the lay-cable step.
@@ -209,6 +210,36 @@ class TaskRun:
         return RouteChecker(self.site, self.keepout(), terrain, exempt_wheels=(),
                             traction_margin=t.routes.traction_margin)
 
+    def own_nodes(self, poses: np.ndarray, before: np.ndarray | None = None) -> np.ndarray:
+        """The pass's own tracks: the node mask (nx, ny) its leads may run over (module doc, Leads).
+
+        The nodes the transit checker's trench and pile lookups see from the rover's wheels
+        over the pass's centre ``poses`` (N, 3) (:meth:`planner.routes.KeepOut.seen_nodes`:
+        what the pass itself drives over); and, with ``before`` (the trench-or-pile node
+        mask before the pass), the nodes the pass itself turned into trench or pile.
+        """
+        from dynamics.multipass import wheel_poses
+
+        ko, rover = self.keepout(), self.task.rover
+        own = np.zeros(ko.height_map.z.shape, dtype=bool)
+        for xy in wheel_poses(rover, poses).values():
+            own |= ko.seen_nodes(rover.wheel, np.column_stack([xy, poses[:, 2]]))
+        if before is not None:
+            trench, pile = ko.node_masks()
+            own |= (trench | pile) & ~before
+        return own
+
+    def lead_checker(self, own: np.ndarray, base):
+        """``base`` (the transit checker) with the pass's ``own`` nodes exempt from its keep-out: the leads' check."""
+        from planner.routes.keepout import KeepOut
+        from planner.routes.validity import RouteChecker
+
+        ko = base.keepout
+        other = KeepOut(ko.height_map, ko.initial_z, trench_depth=ko.trench_depth, pile_height=ko.pile_height,
+                        cable_route=ko.cable_route, cable_half_width=ko.cable_half_width, exempt=own)
+        return RouteChecker(self.site, other, base.terrain, exempt_wheels=base.exempt_wheels,
+                            traction_margin=base.traction_margin)
+
     # -- geometry of a pass ---------------------------------------------------------
     def footprint_clear(self, poses: np.ndarray) -> str | None:
         """None if the rover footprint clears the site and obstacles along the poses (every LEAD_STEP), else why."""
@@ -221,27 +252,55 @@ class TaskRun:
                     return f"rover footprint {why} at ({p[0]:.3f} m, {p[1]:.3f} m)"
         return None
 
-    def lead(self, pose, sign: int, checker) -> tuple[float, str | None]:
-        """Shortest straight lead [m] from ``pose`` (back: sign -1, on: +1) to a pose the transit checker accepts."""
+    def blocked(self, pose, sign: int, other, n: int) -> tuple[int | None, str | None]:
+        """First step k in 1..n (LEAD_STEP each, back: sign -1, on: +1) at which a wheel meets ``other``'s keep-out.
+
+        (k, why) or (None, None); ``other`` is the :meth:`lead_checker` (the pass's own tracks exempt).
+        """
+        x, y, yaw = pose
+        c, s = math.cos(yaw), math.sin(yaw)
+        for k in range(1, n + 1):
+            d = k * LEAD_STEP
+            why = other.wheel_violation(x + sign * d * c, y + sign * d * s, yaw)
+            if why is not None:
+                where = "before the first" if sign < 0 else "beyond the last"
+                return k, (f"{why} (not the pass's own tracks) with the rover at "
+                           f"({x + sign * d * c:.3f} m, {y + sign * d * s:.3f} m), {d:.2f} m {where} station")
+        return None, None
+
+    def lead(self, pose, sign: int, checker, other=None) -> tuple[float, str | None, str]:
+        """Shortest straight lead [m] from ``pose`` (back: sign -1, on: +1) to a pose the transit checker accepts.
+
+        (lead, None, note) or (nan, why, ""). With ``other`` (:meth:`lead_checker`) no wheel
+        on the lead may meet a keep-out that is not the pass's own: the lead stops short of
+        it, ending on the last pose before it if the transit checker accepts that one
+        (shorter than LEAD_MARGIN beyond the first accepted pose; ``note`` says so).
+        """
         x, y, yaw = pose
         c, s = math.cos(yaw), math.sin(yaw)
         n = int(math.floor(self.task.routes.max_lead / LEAD_STEP))
         margin = int(round(LEAD_MARGIN / LEAD_STEP))
+        k_block, why_block = self.blocked(pose, sign, other, n) if other is not None else (None, None)
+        limit = n if k_block is None else k_block - 1
         last, first_ok = None, None
-        for k in range(n + 1):
+        for k in range(limit + 1):
             d = k * LEAD_STEP
             p = (x + sign * d * c, y + sign * d * s, yaw)
             why = self.site.footprint_violation(self.footprint, *p)
             if why is not None:
-                return math.nan, f"rover footprint {why}"
+                return math.nan, f"rover footprint {why}", ""
             last = checker.violation(*p)
             if last is None:
                 first_ok = k if first_ok is None else first_ok
                 if k - first_ok >= margin:
-                    return d, None
+                    return d, None, ""
             else:
                 first_ok = None
-        return math.nan, last
+        if k_block is None:
+            return math.nan, last, ""
+        if first_ok is not None:
+            return limit * LEAD_STEP, None, f"shortened to {limit * LEAD_STEP:.2f} m: {why_block}"
+        return math.nan, why_block, ""
 
     @staticmethod
     def _along(pose, d: float):
@@ -291,23 +350,29 @@ class TaskRun:
         label = f"{kind} pass {self.n_working + 1}"
         candidates, reasons = [], []
         checker = self.checker()
+        n_lead = int(math.floor(t.routes.max_lead / LEAD_STEP))
         for direction, path in (("forward", line), ("reverse", line[::-1])) if reversible else (("forward", line),):
             poses = centre_poses_for(t.rover, t.trenching_wheel, path)
             why = self.footprint_clear(poses)
             if why is not None:
                 reasons.append(f"{direction}: {why}")
                 continue
-            d_in, why_in = self.lead(tuple(poses[0]), -1, checker)
+            other = self.lead_checker(self.own_nodes(poses), checker)
+            d_in, why_in, note_in = self.lead(tuple(poses[0]), -1, checker, other)
             if why_in is not None:
                 reasons.append(f"{direction}: no clear lead-in within {t.routes.max_lead:g} m ({why_in})")
                 continue
+            # The keep-out that is not this pass's own stays so through the pass (what the pass turns into
+            # trench or pile is its own), so whether the lead-out has its full room is known now.
+            out_block, _ = self.blocked(tuple(poses[-1]), +1, other, n_lead)
             pre = self._along(tuple(poses[0]), -d_in)
-            candidates.append((self._rs_distance(self.pose, pre), direction, path, poses, d_in, pre))
+            tier = int(bool(note_in) or out_block is not None)  # a direction with both leads unhindered first
+            candidates.append((tier, self._rs_distance(self.pose, pre), direction, path, poses, d_in, note_in, pre))
         if not candidates:
             raise TaskFailed("infeasible", f"{label}: no way along the line: " + "; ".join(reasons))
-        candidates.sort(key=lambda c: c[0])
+        candidates.sort(key=lambda c: c[:2])
         transit = None
-        for _, direction, path, poses, d_in, pre in candidates:
+        for _, _, direction, path, poses, d_in, note_in, pre in candidates:
             transit = self.transit(pre)
             if isinstance(transit, PassRecord):
                 break
@@ -334,13 +399,17 @@ class TaskRun:
         s_t, s_d = result.column("s_t"), result.column("s_d")
         beta_t = np.clip(np.radians(result.column("beta_t_deg")), -0.5 * np.pi, 0.5 * np.pi)  # deg round trip
         energy = schedule_objective(problem, s_t, beta_t, s_d, exact=True)["energy"]
+        trench, pile = self.keepout().node_masks()
+        before = trench | pile
         t0 = time.perf_counter()
         outcome: PassOutcome = working_pass(self.height_map, t.soil, t.rover, poses, t.trenching_wheel, s_t, beta_t,
                                             s_d, model=t.solver.model, trench_model=t.trench_model)
         terrain_time = time.perf_counter() - t0
         self.timing["terrain"] += terrain_time
         self.height_map = outcome.height_map
-        d_out, why_out = self.lead(tuple(poses[-1]), +1, self.checker())
+        checker = self.checker()
+        d_out, why_out, note_out = self.lead(tuple(poses[-1]), +1, checker,
+                                             self.lead_checker(self.own_nodes(poses, before), checker))
         if why_out is not None:
             raise TaskFailed("infeasible", f"{label}: no clear lead-out within {t.routes.max_lead:g} m ({why_out})")
         post = self._along(tuple(poses[-1]), d_out)
@@ -354,7 +423,9 @@ class TaskRun:
         stations = [{"s": float(a), "t": float(a / t.speed), "s_t": float(st.s_t), "beta_t_deg": float(st.beta_t_deg),
                      "s_d": float(st.s_d), "sinkage": float(st.sinkage), "planned_depth": float(st.depth)}
                     for a, st in zip(arcs, result.stations)]
-        rec = PassRecord(kind, full, f"{label} ({direction}): {result.message}", wheel_path=path, stations=stations,
+        notes = "".join(f"; {name} {note}" for name, note in (("lead-in", note_in), ("lead-out", note_out)) if note)
+        rec = PassRecord(kind, full, f"{label} ({direction}): {result.message}{notes}", wheel_path=path,
+                         stations=stations,
                          duration=float(arcs[-1] / t.speed + (d_in + d_out) / t.routes.max_speed),
                          energy=float(energy), soil_moved=float(outcome.displaced_volume), lead=(d_in, d_out),
                          direction=direction,
