@@ -295,3 +295,30 @@ def test_route_cost_weighs_reverse_pieces_only():
     pieces = [(1, 0.0, 0.3), (-1, 5.0, 0.2), (1, -5.0, 0.1)]
     assert route_cost(pieces) == pytest.approx(0.6)
     assert route_cost(pieces, 3.0) == pytest.approx(0.3 + 0.6 + 0.1)
+
+
+def test_a_node_outside_seen_nodes_never_stops_a_wheel_on_the_path_and_exempt_nodes_are_not_kept_out():
+    """KeepOut.seen_nodes bounds what the wheel lookups can see along a path; exempt nodes are no trench."""
+    wheel = presets.rover("k10-mini").wheel
+    ko = KeepOut.flat((-0.3, 0.3), (-0.3, 0.3), 0.01)
+    s = np.linspace(-0.1, 0.1, 21)  # a wheel driving a gentle arc
+    poses = np.column_stack([s, 0.3 * s ** 2, np.arctan(0.6 * s)])
+    seen = ko.seen_nodes(wheel, poses)
+    # the ring just outside the seen set: one trench node there at a time, looked up along the path
+    ring = ~seen & np.roll(seen, 1, 0) | ~seen & np.roll(seen, -1, 0) | ~seen & np.roll(seen, 1, 1)
+    hm = ko.height_map
+    dense = np.column_stack([np.interp(np.linspace(0, 20, 401), np.arange(21), poses[:, k]) for k in range(3)])
+    cs = np.column_stack([np.cos(dense[:, 2]), np.sin(dense[:, 2])])
+    nodes = np.argwhere(ring)
+    assert len(nodes) > 50
+    for i, j in nodes[:: max(1, len(nodes) // 40)]:
+        z = np.zeros(hm.z.shape)
+        z[i, j] = -0.05
+        grid = KeepOut(HeightMap(hm.x0, hm.y0, hm.spacing, z), np.zeros(hm.z.shape)).prepare(wheel)
+        assert not any(grid.wheel_code(x, y, c, s_) for (x, y, _), (c, s_) in zip(dense, cs)), (i, j)
+    # a trench under the path is seen and stops the wheel, unless its nodes are exempt
+    z = np.where(seen, -0.05, 0.0)
+    grid = KeepOut(HeightMap(hm.x0, hm.y0, hm.spacing, z), np.zeros(hm.z.shape)).prepare(wheel)
+    assert grid.wheel_code(*dense[200, :2], *cs[200])
+    grid = KeepOut(HeightMap(hm.x0, hm.y0, hm.spacing, z), np.zeros(hm.z.shape), exempt=seen).prepare(wheel)
+    assert not any(grid.wheel_code(x, y, c, s_) for (x, y, _), (c, s_) in zip(dense, cs))

@@ -270,3 +270,118 @@ def test_a_task_soil_file_is_read_beside_the_spec_and_its_errors_name_the_yaml_p
     assert load_task(spec).soil.cohesion == 500.0
     with pytest.raises(SpecError, match=r"soil\.friction_angle_deg = 95: allowed \(0, 90\) deg"):
         load_task(with_soil({"preset": "toyoura", "friction_angle_deg": 95}))
+
+
+# -- leads and the keep-out ---------------------------------------------------------------------------------
+# A dig pass along y = 0 from x = 0 to 0.4 m by the rear-right wheel: driven forward (east) the rover's left
+# wheels run on y = +0.3 m, driven in reverse (west) on y = -0.3 m. A trench already dug along the line (the
+# pass's own, as after an earlier pass) makes both leads long: the front wheels must back out of it.
+LEAD_LINE = np.column_stack([np.linspace(0.0, 0.4, 5), np.zeros(5)])
+
+
+def lead_run(tmp_path, trenches=(), cable=None):
+    """A TaskRun on a coarse site with the pass's own trench and ``trenches`` [(x0, x1, y0, y1)] 25 mm deep."""
+    from planner.tasks.work import TaskRun
+
+    run = TaskRun(load_task(short_task(tmp_path, site={"x_range": [-1.0, 1.4], "y_range": [-0.7, 0.7]},
+                                       start={"x": -0.75, "y": 0.0, "heading_deg": 0})))
+    hm = run.height_map
+    X, Y = np.meshgrid(hm.x_nodes, hm.y_nodes, indexing="ij")
+    z = np.array(hm.z)
+    for x0, x1, y0, y1 in [(-0.02, 0.42, -0.02, 0.02), *trenches]:
+        z[(X >= x0) & (X <= x1) & (Y >= y0) & (Y <= y1)] -= 0.025
+    run.height_map = HeightMap(hm.x0, hm.y0, hm.spacing, z)
+    if cable is not None:
+        run.cable_route, run.cable_half_width = np.asarray(cable, float), 0.02
+    return run
+
+
+def lead_dig(run):
+    from planner.targets import lateral_grid, one_side_target
+
+    def target(path, direction):
+        return one_side_target(lateral_grid(ROVER.wheel), [0.0] * len(path), depth=0.01, width=0.05,
+                               bottom_width=0.014, pile_side="left")
+
+    return run.working_pass("dig", LEAD_LINE, target, lambda run_, rec: {})
+
+
+def lead_poses(rec) -> np.ndarray:
+    """The lead-in and lead-out of a working pass's record, every 5 mm (its path: lead-in pose, stations, lead-out pose)."""
+    path = np.asarray(rec.path)
+    return np.vstack([densify(path[:2]), densify(path[-2:])])
+
+
+def wheel_depths(z0: np.ndarray, hm: HeightMap, poses: np.ndarray) -> dict:
+    """Per wheel, the deepest cut [m] below the undisturbed level under its rectangle (2 r by b) at the poses."""
+    below = HeightMap(hm.x0, hm.y0, hm.spacing, z0 - hm.z)
+    u, v = np.meshgrid(np.linspace(-ROVER.wheel.radius, ROVER.wheel.radius, 5),
+                       np.linspace(-ROVER.wheel.width / 2, ROVER.wheel.width / 2, 5))
+    u, v = u.ravel(), v.ravel()
+    c, s_ = np.cos(poses[:, 2])[:, None], np.sin(poses[:, 2])[:, None]
+    return {pos: float(evaluate_height(below, (w[:, :1] + u * c - v * s_).ravel(),
+                                       (w[:, 1:] + u * s_ + v * c).ravel()).max())
+            for pos, w in wheel_poses(ROVER, poses).items()}
+
+
+def test_a_lead_runs_in_the_pass_own_trench_and_is_accepted(tmp_path):
+    run = lead_run(tmp_path)
+    z_before = np.array(run.height_map.z)
+    rec = lead_dig(run)
+    assert rec.direction == "forward"  # the rover starts west of the line
+    assert rec.lead[0] > ROVER.wheelbase  # the front wheels backed out of the trench
+    # along the lead-in the right wheels roll in the pass's own trench (deeper than the keep-out threshold)
+    depth = wheel_depths(run.z0, HeightMap(run.height_map.x0, run.height_map.y0, run.height_map.spacing, z_before),
+                         densify(np.asarray(rec.path)[:2]))
+    assert depth["front-right"] > run.task.routes.trench_depth
+    assert depth["rear-left"] < 1e-9 and depth["front-left"] < 1e-9
+
+
+def test_a_lead_over_an_earlier_trench_takes_the_other_direction(tmp_path):
+    """The forward lead-in would take the left wheels over a trench dug before (north of the line's west end)."""
+    run = lead_run(tmp_path, trenches=[(-0.40, -0.20, 0.25, 0.35)])
+    rec = lead_dig(run)
+    assert rec.direction == "reverse"
+    z_other = np.array(run.z0)  # the earlier trench alone, on an independent sampling of the wheels
+    X, Y = np.meshgrid(run.height_map.x_nodes, run.height_map.y_nodes, indexing="ij")
+    z_other[(X >= -0.40) & (X <= -0.20) & (Y >= 0.25) & (Y <= 0.35)] -= 0.025
+    depth = wheel_depths(run.z0, HeightMap(run.height_map.x0, run.height_map.y0, run.height_map.spacing, z_other),
+                         lead_poses(rec))
+    assert max(depth.values()) < 1e-9, depth
+
+
+def test_leads_blocked_both_ways_by_a_trench_and_a_cable_corridor_fail_naming_the_pass(tmp_path):
+    from planner.tasks.work import TaskFailed
+
+    run = lead_run(tmp_path, trenches=[(-0.40, -0.20, 0.25, 0.35)], cable=[[0.6, -0.3], [1.0, -0.3]])
+    with pytest.raises(TaskFailed) as err:
+        lead_dig(run)
+    msg = err.value.message
+    assert msg.startswith("dig pass 1: no way along the line: ") and "\n" not in msg
+    forward, reverse = msg.split("; ")
+    assert "forward: no clear lead-in" in forward and "enters the open trench" in forward
+    assert "reverse: no clear lead-in" in reverse and "enters the cable corridor" in reverse
+    assert "not the pass's own tracks" in forward and "before the first station" in reverse
+
+
+def test_a_lead_stops_short_of_an_earlier_trench_when_the_checker_accepts_a_shorter_one(tmp_path):
+    """Fresh ground at the line's start (the checker accepts at once), an earlier trench 12 cm behind it."""
+    from dynamics.multipass import centre_poses_for
+
+    run = lead_run(tmp_path, trenches=[(-0.16, -0.12, 0.25, 0.35)])
+    z = np.array(run.height_map.z)
+    z[np.abs(np.array(run.height_map.z) - run.z0) > 0] = 0.0  # undo the pass's own trench: fresh line
+    X, Y = np.meshgrid(run.height_map.x_nodes, run.height_map.y_nodes, indexing="ij")
+    z[(X >= -0.16) & (X <= -0.12) & (Y >= 0.25) & (Y <= 0.35)] -= 0.025
+    run.height_map = HeightMap(run.height_map.x0, run.height_map.y0, run.height_map.spacing, z)
+    poses = centre_poses_for(ROVER, "rear-right", LEAD_LINE)
+    checker = run.checker()
+    assert checker.violation(*poses[0]) is None
+    other = run.lead_checker(run.own_nodes(poses), checker)
+    d, why, note = run.lead(tuple(poses[0]), -1, checker, other)
+    assert why is None and 0.0 <= d < 0.05 and note.startswith(f"shortened to {d:.2f} m: wheel rear-left enters")
+    d_all, _, _ = run.lead(tuple(poses[0]), -1, checker)  # the transit checker alone: a lead over the trench
+    lead = np.array([run._along(tuple(poses[0]), -s) for s in np.arange(0.0, d_all + 1e-9, 0.005)])
+    assert wheel_depths(run.z0, run.height_map, lead)["rear-left"] > 0.02
+    lead = np.array([run._along(tuple(poses[0]), -s) for s in np.arange(0.0, d + 1e-9, 0.005)])
+    assert max(wheel_depths(run.z0, run.height_map, lead).values()) < 1e-9

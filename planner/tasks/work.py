@@ -15,13 +15,42 @@ rightly forbids. So each pass has a **lead-in**: the rover's pose at the
 pass's first station moved back along its heading, in 1 cm steps, until the
 transit checker accepts it (at most ``routes.max_lead``), and a **lead-out**
 likewise forward from its last station. Leads are straight, driven at the
-transit speed, checked against the site and the obstacles (the whole rover
-footprint, every centimetre), not against the keep-out masks (they run in the
-pass's own tracks). Transits and leads do not change the terrain (the routes
+transit speed, and checked (every centimetre) against the site and the
+obstacles (the whole rover footprint) and against every keep-out but the
+pass's own tracks. Transits and leads do not change the terrain (the routes
 planner reads the height map; only working passes carve it).
 
+Leads and the keep-out. The pass's **own tracks** (:meth:`TaskRun.own_nodes`)
+are the trench and pile nodes that the transit checker's wheel lookups see from
+the rover's four wheels over the pass's own stations
+(:meth:`planner.routes.KeepOut.seen_nodes`: within the lookups' dilation radius
+of the paths of the lookup points: for the K10 mini on a 10 mm grid up to 63 mm
+beside a wheel's centre and 87 mm beyond it at the first and last stations),
+i.e. what the pass drives over anyway (its line's
+trench and ruts from earlier passes, the spoil it works); for the lead-out also
+every node the pass itself turned into trench or pile. Nothing is prolonged
+along the line beyond the stations, and the cable corridor is never the pass's
+own. At every pose of a lead no wheel may meet (with the transit checker's
+conservative lookup) a trench or pile node that is not the pass's own, nor the
+cable corridor: another trench or pile already dug beside or across the lead,
+a corridor it would cross. A lead that would is stopped short of it: if the
+transit checker accepts the last pose before it, the lead ends there (shorter
+than the usual ``LEAD_MARGIN`` beyond the first accepted pose; the record's
+message says so); otherwise that direction has no lead. The other keep-out does
+not grow during the pass (what the pass turns into trench or pile is its own),
+so the lead-out's room is known before the pass. Of the directions, those
+whose lead-in is full and whose lead-out meets nothing within ``routes.max_lead``
+are tried first; with no lead-in either way the task fails naming the pass, the
+wheel, the keep-out and where ("dig pass 2: no way along the line: forward: no
+clear lead-in within 1.2 m (wheel rear-left enters the open trench, not the
+pass's own tracks, with the rover at ...)"); a lead-out found blocked after the
+pass fails the same way. Keep-out under the pass's stations (another trench
+its line crosses) is the pass's own by this rule: the stations themselves are
+checked against the site and obstacles only.
+
 Order. Each working pass can be driven either way along its line; of the
-directions whose rover footprint clears the obstacles, the one whose lead-in
+directions whose rover footprint clears the obstacles (and, first, whose leads
+are unhindered, above), the one whose lead-in
 pose is nearest to the rover (Reeds-Shepp distance with the rover's turning
 radius, OMPL's ``ReedsSheppStateSpace``) is planned first, the other if that
 transit fails: a greedy nearest-start order that turns dig and backfill passes
@@ -264,7 +293,7 @@ class TaskRun:
             why = other.wheel_violation(x + sign * d * c, y + sign * d * s, yaw)
             if why is not None:
                 where = "before the first" if sign < 0 else "beyond the last"
-                return k, (f"{why} (not the pass's own tracks) with the rover at "
+                return k, (f"{why}, not the pass's own tracks, with the rover at "
                            f"({x + sign * d * c:.3f} m, {y + sign * d * s:.3f} m), {d:.2f} m {where} station")
         return None, None
 
