@@ -329,3 +329,37 @@ def test_a_late_finisher_on_a_shared_cluster_leaves_its_folder_as_recorded(tmp_p
     assert json.loads((out / "base" / RECORD).read_text())["status"] == "success"
     assert read_result(out / "base" / "result.json").status == "success"
     assert (out / "base" / "schedule.csv").is_file() and _leftovers(out) == []
+
+
+def test_an_interrupted_run_on_a_shared_cluster_leaves_no_late_result(tmp_path):
+    """Stopped while a problem is in flight on a shared cluster (its worker goes on), the run withdraws the problem's
+    attempt: the late finisher discards its files, as an interrupted local worker writes none."""
+    pytest.importorskip("distributed")
+    import logging
+
+    from distributed import Client, LocalCluster
+
+    from planner.batch import collect, run_dask
+
+    class Stop(Exception):
+        pass
+
+    def stop(rec):
+        raise Stop(rec["name"])
+
+    bad = _write(tmp_path, "range.yaml", BASE.replace("speed: 0.03", "speed: 30"))  # fails in milliseconds
+    spec = _write(tmp_path, "base.yaml", BASE)  # builds and solves in ~0.7 s
+    out = tmp_path / "out"
+    jobs = collect([bad, spec], out)
+    with LocalCluster(n_workers=1, threads_per_worker=2, processes=False, protocol="tcp", host="127.0.0.1",
+                      dashboard_address=None, silence_logs=logging.ERROR) as cluster:
+        worker = next(iter(cluster.workers.values()))
+        with Client(cluster.scheduler_address) as client, pytest.raises(Stop, match="range"):
+            run_dask(jobs, stop, client, owned=False, timeout=None, plots=False, warm_start=False)
+        deadline = time.monotonic() + 120
+        while worker.state.tasks and time.monotonic() < deadline:  # the cancelled solve runs on: wait for its end
+            time.sleep(0.05)
+        assert worker.state.executed_count == 2 and not worker.state.tasks  # both ran and have ended
+    assert json.loads((out / "range" / RECORD).read_text())["status"] == "error"  # the one that finished
+    assert not (out / "base").exists() or sorted(p.name for p in (out / "base").iterdir()) == []
+    assert _leftovers(out) == []
