@@ -220,12 +220,21 @@ def heading_mobilisation(c: Contact, theta, modulus: float, ops: Ops):
     tests/test_wheel_sideways.py). At beta = 0 every element has the
     classical j_x.
     """
-    ground = ground_travel(c, theta)
     total = 0.0
-    for eta, w in zip(_ETA_NODES, _ETA_WEIGHTS):
-        jx = rim_travel(c, theta, float(eta) * c.crossing_length) - ground
-        total = total + float(w) * mobilised_fraction(jx, modulus, ops)
+    for w, jx in across_width(c, theta):
+        total = total + w * mobilised_fraction(jx, modulus, ops)
     return total
+
+
+def across_width(c: Contact, theta) -> list[tuple[float, object]]:
+    """(weight, j_x) [-, m] of the Gauss-Legendre elements across the rim's width (:func:`heading_mobilisation`).
+
+    j_x = :func:`rim_travel` with the element's crossing eta - :func:`ground_travel`;
+    the weights sum to 1 (the mean over eta uniform in [0, b]).
+    """
+    ground = ground_travel(c, theta)
+    return [(float(w), rim_travel(c, theta, float(eta) * c.crossing_length) - ground)
+            for eta, w in zip(_ETA_NODES, _ETA_WEIGHTS)]
 
 
 def resultant_mobilisation(ux, uy, ops: Ops):
@@ -257,12 +266,10 @@ def resultant_fractions(soil: Soil, c: Contact, theta, jx, jy, ops: Ops):
     kx, ky = soil.shear_modulus_x, soil.shear_modulus_y
     if c.crossing_length == 0:
         return resultant_mobilisation(jx / kx, jy / ky, ops)
-    ground = ground_travel(c, theta)
     fx = fy = 0.0
-    for eta, w in zip(_ETA_NODES, _ETA_WEIGHTS):
-        jx_eta = rim_travel(c, theta, float(eta) * c.crossing_length) - ground
+    for w, jx_eta in across_width(c, theta):
         ax, ay = resultant_mobilisation(jx_eta / kx, jy / ky, ops)
-        fx, fy = fx + float(w) * ax, fy + float(w) * ay
+        fx, fy = fx + w * ax, fy + w * ay
     return fx, fy
 
 

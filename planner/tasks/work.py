@@ -79,7 +79,6 @@ LEAD_STEP = 0.01
 LEAD_MARGIN = 0.05
 
 
-
 @dataclass
 class PassRecord:
     """One step of a task (SI): a working pass, a transit, or the lay-cable step.
@@ -260,14 +259,10 @@ class TaskRun:
 
     def lead_checker(self, own: np.ndarray, base):
         """``base`` (the transit checker) with the pass's ``own`` nodes exempt from its keep-out: the leads' check."""
-        from planner.routes.keepout import KeepOut
         from planner.routes.validity import RouteChecker
 
-        ko = base.keepout
-        other = KeepOut(ko.height_map, ko.initial_z, trench_depth=ko.trench_depth, pile_height=ko.pile_height,
-                        cable_route=ko.cable_route, cable_half_width=ko.cable_half_width, exempt=own)
-        return RouteChecker(self.site, other, base.terrain, exempt_wheels=base.exempt_wheels,
-                            traction_margin=base.traction_margin)
+        return RouteChecker(self.site, replace(base.keepout, exempt=own), base.terrain,
+                            exempt_wheels=base.exempt_wheels, traction_margin=base.traction_margin)
 
     # -- geometry of a pass ---------------------------------------------------------
     def footprint_clear(self, poses: np.ndarray) -> str | None:
