@@ -45,6 +45,15 @@ timeout is recorded (status ``error`` / ``timeout`` with the one-line reason)
 and the others go on. A rerun skips problems whose ``batch.json`` says they
 finished (any status but ``error`` / ``timeout``) for the same spec text; ``force`` redoes them;
 ``error`` and ``timeout`` problems are always tried again.
+
+A problem solved again starts from a folder holding none of an earlier
+attempt's files (:func:`set_aside`, done by the client just before the problem
+is sent, on every backend): an earlier answer (result.json and the files beside
+it, its batch.json too) is moved into ``DIR/<name>/previous/`` (one generation:
+it replaces what an earlier set-aside put there), and the leftovers of an attempt
+that gave no answer (an error / timeout record, files written before a failure)
+are removed. So an ``error`` / ``timeout`` record never sits beside the result
+of another spec text or run, and the last answer is kept, not lost.
 """
 
 from __future__ import annotations
@@ -79,6 +88,8 @@ RECORD = "batch.json"
 #: staging folder DIR/.<name>.XXXX.part/ its worker writes into.
 ATTEMPT_PREFIX = ".attempt-"
 STAGE_SUFFIX = ".part"
+#: Where an earlier answer of a problem solved again goes: DIR/<name>/previous/ (:func:`set_aside`).
+PREVIOUS = "previous"
 SUMMARY_CSV = "summary.csv"
 #: Built solvers kept per worker thread (least recently used dropped first).
 MAX_CACHED_SOLVERS = 32
@@ -349,6 +360,42 @@ def _commit(rec: dict, job: Job, stage: Path) -> dict:
     return _write(rec, job)
 
 
+def set_aside(job: Job) -> None:
+    """Before ``job`` is solved again: an earlier attempt's files leave ``DIR/<name>/`` (the client does it).
+
+    Whatever the new attempt ends in, the folder then shows only its own files
+    (an ``error`` / ``timeout`` record never sits beside the result of an
+    earlier spec or run). An earlier answer (a ``result.json`` and everything
+    beside it, its ``batch.json`` too) is moved into ``DIR/<name>/previous/``,
+    replacing the one an earlier set-aside put there; the files of an attempt
+    that gave no answer (an ``error`` / ``timeout`` record, a ``schedule.csv``
+    written before a failure) are removed, so they never displace an answer
+    from previous/. Kept in place: the job's own spec file (a sweep point's
+    spec.yaml), previous/ and hidden entries (attempt tokens, temporary files).
+    """
+    out, spec = Path(job.out), Path(job.spec).absolute()
+    try:
+        entries = [p for p in out.iterdir()
+                   if not p.name.startswith(".") and p.name != PREVIOUS and p.absolute() != spec]
+    except (FileNotFoundError, NotADirectoryError):
+        return
+    if not entries:
+        return
+    with deferred():  # moved or removed as a whole: an interrupt does not split an answer
+        if (out / "result.json").is_file():
+            prev = out / PREVIOUS
+            shutil.rmtree(prev, ignore_errors=True)
+            prev.mkdir()
+            for p in sorted(entries, key=lambda p: p.name != "result.json"):  # the folder stops claiming it first
+                os.replace(p, prev / p.name)
+        else:
+            for p in entries:
+                if p.is_dir() and not p.is_symlink():
+                    shutil.rmtree(p, ignore_errors=True)
+                else:
+                    remove_file(p)
+
+
 def _discarded(job: Job) -> dict:
     """The record a late finisher returns (to a cancelled future, not written): its result was discarded."""
     return failure_record(job, "timeout", "recorded as stopped before it finished: its result was discarded")
@@ -493,6 +540,7 @@ def run_local(jobs: list[Job], done: Callable[[dict], None], *, workers: int, ti
     def submit(lane: int) -> None:
         job = lanes.next(lane)
         if job is not None:
+            set_aside(job)
             with _single_threaded_children():  # a replaced worker process inherits it too
                 fut = pools[lane].schedule(in_pool_worker, args=(solve_job, job, plots, warm_start), timeout=timeout)
             active[fut] = (lane, job)
@@ -613,6 +661,7 @@ def run_dask(jobs: list[Job], done: Callable[[dict], None], client, *, owned: bo
     def submit(lane: int) -> None:
         job = lanes.next(lane)
         if job is not None:
+            set_aside(job)
             attempt = ""
             if shared:
                 token(job).parent.mkdir(parents=True, exist_ok=True)
@@ -842,5 +891,5 @@ def write_summary(records: list[dict], out_dir: str | Path, *, plots: bool = Tru
 
 __all__ = ["Job", "BatchError", "BatchReport", "collect", "cached_solve", "solve_job", "run_local", "run_dask", "Lanes",
            "dask_client", "dask_available", "run_batch", "read_record", "result_record", "failure_record",
-           "summary_csv", "write_summary", "solve_spec", "RECORD", "SUMMARY_CSV", "COLUMNS",
+           "summary_csv", "write_summary", "solve_spec", "set_aside", "RECORD", "SUMMARY_CSV", "PREVIOUS", "COLUMNS",
            "UNFINISHED"]

@@ -176,6 +176,28 @@ def test_timeout_is_recorded_and_a_rerun_tries_again(tmp_path):
     assert again.skipped == 0 and again.records[0]["status"] == "success"
 
 
+def _listing(folder: Path) -> list[str]:
+    return sorted(p.name for p in folder.iterdir())
+
+
+def test_a_rerun_without_an_answer_sets_the_earlier_answer_aside(tmp_path):
+    """A problem solved again whose new attempt ends in error or timeout: its folder shows that record alone, the
+    earlier answer (of another spec text) is in previous/, and an attempt without an answer never displaces it."""
+    spec = _write(tmp_path, "base.yaml", BASE)
+    out, folder = tmp_path / "out", tmp_path / "out" / "base"
+    assert run_batch([spec], out, workers=1, progress=False, summary_plots=False).records[0]["status"] == "success"
+    answer = {n: (folder / n).read_bytes() for n in ("result.json", "schedule.csv", RECORD)}
+    spec.write_text(BASE.replace("speed: 0.03", "speed: 30"))  # the spec changed and no longer validates
+    assert run_batch([spec], out, workers=1, progress=False, summary_plots=False).records[0]["status"] == "error"
+    assert _listing(folder) == [RECORD, "previous"]  # no result of the earlier spec beside the error record
+    assert {n: (folder / "previous" / n).read_bytes() for n in answer} == answer
+    spec.write_text(BASE)
+    again = run_batch([spec], out, workers=1, timeout=0.05, progress=False, summary_plots=False)
+    assert again.records[0]["status"] == "timeout"
+    assert _listing(folder) == [RECORD, "previous"] and json.loads((folder / RECORD).read_text())["status"] == "timeout"
+    assert {n: (folder / "previous" / n).read_bytes() for n in answer} == answer  # the error did not displace it
+
+
 def test_interrupted_batch_reruns_without_redoing_finished_work(tmp_path):
     _write(tmp_path, "base.yaml", BASE)
     sweep = _write(tmp_path, "tiny.yaml", SWEEP.replace("[0.008, 0.011]", "[0.007, 0.009, 0.011]"))
@@ -296,15 +318,20 @@ def _leftovers(out: Path) -> list[str]:
 
 def test_a_late_finisher_on_a_shared_cluster_leaves_its_folder_as_recorded(tmp_path):
     """A shared cluster's worker is not ended on a timeout: the solve finishes later and must not write into the
-    folder the client recorded as timed out; a rerun redoes the problem. The cluster is in this process and is
+    folder the client recorded as timed out, beside which the earlier answer must not stay either (it is set aside
+    in previous/); a rerun redoes the problem. The cluster is in this process and is
     passed by its address, so the batch treats it as someone else's (owned=False: no worker is ended)."""
     pytest.importorskip("distributed")
     import logging
 
     from distributed import LocalCluster
 
-    spec = _write(tmp_path, "base.yaml", BASE)
+    # an earlier answer of another spec text (from the local pool: the cluster's worker stays fresh, not warmed)
+    spec = _write(tmp_path, "base.yaml", BASE.replace("stations: 3", "stations: 4"))
     out = tmp_path / "out"
+    assert run_batch([spec], out, workers=1, progress=False, summary_plots=False).records[0]["status"] == "success"
+    answer = (out / "base" / "result.json").read_bytes()
+    spec.write_text(BASE)
     with LocalCluster(n_workers=1, threads_per_worker=1, processes=False, protocol="tcp", host="127.0.0.1",
                       dashboard_address=None, silence_logs=logging.ERROR) as cluster:
         worker = next(iter(cluster.workers.values()))
@@ -318,7 +345,8 @@ def test_a_late_finisher_on_a_shared_cluster_leaves_its_folder_as_recorded(tmp_p
         assert worker.state.executed_count == 1 and not worker.state.tasks  # it ran, late, and has ended
         record = json.loads((out / "base" / RECORD).read_text())
         assert record["status"] == _rows(out)["base"]["status"] == "timeout"  # the folder says what the run said
-        assert not (out / "base" / "result.json").exists() and not (out / "base" / "schedule.csv").exists()
+        assert _listing(out / "base") == [RECORD, "previous"]  # neither the late result nor the earlier answer
+        assert (out / "base" / "previous" / "result.json").read_bytes() == answer  # set aside, not lost
         assert _leftovers(out) == []
         bad = _write(tmp_path, "range.yaml", BASE.replace("speed: 0.03", "speed: 30"))  # an error, staged too
         again = run_batch([spec, bad], out, scheduler=cluster.scheduler_address, progress=False, summary_plots=False)
@@ -329,6 +357,7 @@ def test_a_late_finisher_on_a_shared_cluster_leaves_its_folder_as_recorded(tmp_p
     assert json.loads((out / "base" / RECORD).read_text())["status"] == "success"
     assert read_result(out / "base" / "result.json").status == "success"
     assert (out / "base" / "schedule.csv").is_file() and _leftovers(out) == []
+    assert (out / "base" / "previous" / "result.json").read_bytes() == answer  # a timeout did not displace it
 
 
 def test_an_interrupted_run_on_a_shared_cluster_leaves_no_late_result(tmp_path):
