@@ -34,11 +34,14 @@ Backends
   worker process is ended (its nanny starts a new one). On a shared cluster it
   is left to finish, so there a problem is an attempt with a token file
   ``DIR/<name>/.attempt-<run id>``: its worker writes into a staging folder
-  ``DIR/.<name>.XXXX.part/`` and moves the files into ``DIR/<name>/`` (then
+  ``DIR/.<name>.<run id>.XXXX.part/`` and moves the files into ``DIR/<name>/`` (then
   ``batch.json``) only if it removes the token first; the client records the
   timeout only if it removes it first (else it waits for the committing worker).
   A late result is discarded, not recorded: the run has already reported the
   timeout (summary.csv), and the local pool gives none; a rerun redoes it.
+  What a killed client (its tokens) or a worker killed by SIGKILL (its staging
+  folder) leaves is removed by the next run over ``DIR``, for its problems,
+  before it makes attempts of its own (:func:`clear_stale_attempts`).
 
 Failures: a spec that does not validate, a solver exception, a dead worker or a
 timeout is recorded (status ``error`` / ``timeout`` with the one-line reason)
@@ -66,6 +69,7 @@ import io
 import json
 import math
 import os
+import re
 import shutil
 import sys
 import tempfile
@@ -85,9 +89,11 @@ from planner.spec import SpecError
 #: Per-problem record written last into DIR/<name>/ (the "done" marker).
 RECORD = "batch.json"
 #: A shared-cluster attempt: its token file in DIR/<name>/ (``.attempt-<run id>``), and the suffix of the
-#: staging folder DIR/.<name>.XXXX.part/ its worker writes into.
+#: staging folder DIR/.<name>.<run id>.XXXX.part/ its worker writes into.
 ATTEMPT_PREFIX = ".attempt-"
 STAGE_SUFFIX = ".part"
+#: A run's id (in its tokens' and staging folders' names): 8 hex digits.
+RUN_ID = re.compile(r"[0-9a-f]{8}")
 #: Where an earlier answer of a problem solved again goes: DIR/<name>/previous/ (:func:`set_aside`).
 PREVIOUS = "previous"
 SUMMARY_CSV = "summary.csv"
@@ -327,7 +333,8 @@ def _solve_staged(job: Job, plots: bool, warm_start: bool, token: Path) -> dict:
     final = Path(job.out)
     final.parent.mkdir(parents=True, exist_ok=True)
     with deferred():  # created and known, or not created
-        stage = Path(tempfile.mkdtemp(prefix=f".{final.name}.", suffix=STAGE_SUFFIX, dir=final.parent))
+        run_id = token.name[len(ATTEMPT_PREFIX):]
+        stage = Path(tempfile.mkdtemp(prefix=f".{final.name}.{run_id}.", suffix=STAGE_SUFFIX, dir=final.parent))
     try:
         rec = _solve_record(replace(job, out=str(stage)), plots, warm_start)
         if not _take(token):
@@ -335,6 +342,35 @@ def _solve_staged(job: Job, plots: bool, warm_start: bool, token: Path) -> dict:
         return _commit(rec, job, stage)
     finally:
         shutil.rmtree(stage, ignore_errors=True)
+
+
+def clear_stale_attempts(jobs: list[Job]) -> None:
+    """Withdraw and remove what earlier runs' attempts left for ``jobs``; call before this run makes any.
+
+    A run whose client was killed leaves its tokens (``DIR/<name>/.attempt-<run id>``),
+    and a worker killed by SIGKILL (or a machine that went down) its staging folder
+    ``DIR/.<name>.<run id>.XXXX.part/``. Called at the start of a run, every token
+    and staging folder of these problems is an earlier run's (this run makes its
+    own only when it sends a problem), so none is a live attempt of this run: the
+    tokens are removed first (a worker of that run still solving then discards its
+    files instead of committing them), then the staging folders. A late finisher
+    of an earlier run may still be writing into its folder (its token is gone): it
+    discards its files all the same, and its own clean-up removes what it writes
+    after. Other problems' tokens and staging folders in ``DIR`` are left alone.
+    """
+    folders = {Path(job.out) for job in jobs}
+    for out in folders:
+        for token in out.glob(f"{ATTEMPT_PREFIX}*"):
+            _take(token)
+    for parent in {out.parent for out in folders}:
+        try:
+            entries = [p for p in parent.iterdir() if p.name.startswith(".") and p.name.endswith(STAGE_SUFFIX)]
+        except (FileNotFoundError, NotADirectoryError):
+            continue
+        for stage in entries:
+            parts = stage.name[1:-len(STAGE_SUFFIX)].rsplit(".", 2)  # <name>, <run id>, XXXX
+            if len(parts) == 3 and RUN_ID.fullmatch(parts[1]) and parent / parts[0] in folders and stage.is_dir():
+                shutil.rmtree(stage, ignore_errors=True)
 
 
 def _take(token: Path) -> bool:
@@ -652,7 +688,7 @@ def run_dask(jobs: list[Job], done: Callable[[dict], None], client, *, owned: bo
         raise BatchError("trenchplan batch: the Dask cluster has no workers")
     lanes = Lanes(jobs, len(addrs))
     active: dict = {}  # future -> (lane, job, start time)
-    run_id = uuid.uuid4().hex[:8]
+    run_id = uuid.uuid4().hex[:8]  # RUN_ID
     shared = not owned
 
     def token(job: Job) -> Path:
@@ -824,6 +860,7 @@ def run_batch(inputs: Iterable[str | Path], out_dir: str | Path, *, workers: int
         else:
             todo.append(job)
     skipped = len(records)
+    clear_stale_attempts(jobs)
     n_workers = min(workers or os.cpu_count() or 1, max(len(todo), 1))  # no idle workers
     show = sys.stderr.isatty() if progress is None else progress
     from tqdm import tqdm
@@ -891,5 +928,5 @@ def write_summary(records: list[dict], out_dir: str | Path, *, plots: bool = Tru
 
 __all__ = ["Job", "BatchError", "BatchReport", "collect", "cached_solve", "solve_job", "run_local", "run_dask", "Lanes",
            "dask_client", "dask_available", "run_batch", "read_record", "result_record", "failure_record",
-           "summary_csv", "write_summary", "solve_spec", "set_aside", "RECORD", "SUMMARY_CSV", "PREVIOUS", "COLUMNS",
+           "summary_csv", "write_summary", "solve_spec", "set_aside", "clear_stale_attempts", "RECORD", "SUMMARY_CSV", "PREVIOUS", "COLUMNS",
            "UNFINISHED"]

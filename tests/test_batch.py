@@ -392,3 +392,25 @@ def test_an_interrupted_run_on_a_shared_cluster_leaves_no_late_result(tmp_path):
     assert json.loads((out / "range" / RECORD).read_text())["status"] == "error"  # the one that finished
     assert not (out / "base").exists() or sorted(p.name for p in (out / "base").iterdir()) == []
     assert _leftovers(out) == []
+
+
+def test_a_run_clears_the_attempts_an_earlier_killed_run_left(tmp_path):
+    """A shared-cluster worker killed by SIGKILL leaves its staging folder, a killed client its attempt token: the next
+    run over DIR removes them for its problems (the token first: a worker of that run still solving then discards its
+    files) before it makes attempts of its own; other problems' staging folders are left alone."""
+    spec = _write(tmp_path, "base.yaml", BASE)
+    out = tmp_path / "out"
+    stale = out / ".base.0123abcd.k2j4_x9a.part"  # DIR/.<name>.<run id>.XXXX.part/
+    stale.mkdir(parents=True)
+    (stale / "schedule.csv").write_text("half of an earlier attempt\n")
+    token = out / "base" / ".attempt-0123abcd"
+    token.parent.mkdir()
+    token.touch()
+    others = [out / ".other.0123abcd.zzzzzzzz.part", out / ".base.x.0123abcd.zzzzzzzz.part"]  # problems 'other', 'base.x'
+    for p in others:
+        p.mkdir()
+    report = run_batch([spec], out, workers=1, progress=False, summary_plots=False)
+    assert report.records[0]["status"] == "success"
+    assert not stale.exists() and not token.exists()
+    assert all(p.is_dir() for p in others)
+    assert _leftovers(out) == sorted(p.name for p in others)
