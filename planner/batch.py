@@ -24,7 +24,10 @@ Backends
 * local (default): one spawned :mod:`pebble` worker process per lane,
   ``OMP_NUM_THREADS=1`` in the workers; a problem over ``timeout`` is stopped by
   ending its worker process (a running IPOPT call cannot be interrupted
-  otherwise) and a fresh one takes the lane's next problem.
+  otherwise) and a fresh one takes the lane's next problem. The worker's
+  record, written last, is its commit: one that wrote it just before it was
+  ended keeps it; else the timeout is recorded and the files it wrote are
+  discarded (:func:`_ended`).
 * Dask: ``scheduler="tcp://host:port"`` (an existing cluster; the spec files and
   ``DIR`` must be at the same paths on the workers, a shared file system) or
   ``dask_local=True`` (a ``LocalCluster`` of processes on loopback for the run).
@@ -409,12 +412,7 @@ def set_aside(job: Job) -> None:
     from previous/. Kept in place: the job's own spec file (a sweep point's
     spec.yaml), previous/ and hidden entries (attempt tokens, temporary files).
     """
-    out, spec = Path(job.out), Path(job.spec).absolute()
-    try:
-        entries = [p for p in out.iterdir()
-                   if not p.name.startswith(".") and p.name != PREVIOUS and p.absolute() != spec]
-    except (FileNotFoundError, NotADirectoryError):
-        return
+    out, entries = Path(job.out), _outputs(job)
     if not entries:
         return
     with deferred():  # moved or removed as a whole: an interrupt does not split an answer
@@ -425,11 +423,45 @@ def set_aside(job: Job) -> None:
             for p in sorted(entries, key=lambda p: p.name != "result.json"):  # the folder stops claiming it first
                 os.replace(p, prev / p.name)
         else:
-            for p in entries:
-                if p.is_dir() and not p.is_symlink():
-                    shutil.rmtree(p, ignore_errors=True)
-                else:
-                    remove_file(p)
+            _remove(entries)
+
+
+def _outputs(job: Job) -> list[Path]:
+    """The attempt's files in ``DIR/<name>/``: all but the job's own spec file, previous/ and hidden entries."""
+    out, spec = Path(job.out), Path(job.spec).absolute()
+    try:
+        return [p for p in out.iterdir() if not p.name.startswith(".") and p.name != PREVIOUS and p.absolute() != spec]
+    except (FileNotFoundError, NotADirectoryError):
+        return []
+
+
+def _remove(entries: list[Path]) -> None:
+    with deferred():
+        for p in entries:
+            if p.is_dir() and not p.is_symlink():
+                shutil.rmtree(p, ignore_errors=True)
+            else:
+                remove_file(p)
+
+
+def _ended(job: Job, status: str, message: str) -> dict:
+    """The record of a local pool problem whose worker was ended (timeout), died, or whose answer did not arrive.
+
+    pebble ends the worker (and waits for its end) before it reports the
+    timeout, so what the worker wrote is final, and since :func:`set_aside` ran
+    before the problem was sent, any ``batch.json`` in the folder is this
+    attempt's. Its record is the worker's commit (written last, atomically, after
+    its files): if it got that far before it was ended (it finished just as the
+    pool's timeout check ran), it wins and is kept, as a shared-cluster worker
+    that removes its token first does. Else the problem is recorded as ``status``
+    and the files the worker wrote without committing are discarded, as a
+    shared cluster discards a late result: no answer sits beside the record.
+    """
+    rec = _recorded(job)
+    if rec is not None and rec.get("name") == job.name and rec.get("sha") == job.sha:
+        return rec
+    _remove(_outputs(job))
+    return _write(failure_record(job, status, message), job)
 
 
 def _discarded(job: Job) -> dict:
@@ -591,11 +623,11 @@ def run_local(jobs: list[Job], done: Callable[[dict], None], *, workers: int, ti
                 try:
                     rec = fut.result()
                 except concurrent.futures.TimeoutError:
-                    rec = _write(failure_record(job, "timeout", _timeout_message(timeout)), job)
+                    rec = _ended(job, "timeout", _timeout_message(timeout))
                 except ProcessExpired as exc:
-                    rec = _write(failure_record(job, "error", f"worker process died (exit code {exc.exitcode})"), job)
+                    rec = _ended(job, "error", f"worker process died (exit code {exc.exitcode})")
                 except Exception as exc:  # noqa: BLE001 - e.g. a job that cannot be sent to the worker
-                    rec = _write(failure_record(job, "error", _one_line(exc)), job)
+                    rec = _ended(job, "error", _one_line(exc))
                 done(rec)
                 submit(lane)
         for pool in pools:

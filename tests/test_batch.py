@@ -414,3 +414,51 @@ def test_a_run_clears_the_attempts_an_earlier_killed_run_left(tmp_path):
     assert not stale.exists() and not token.exists()
     assert all(p.is_dir() for p in others)
     assert _leftovers(out) == sorted(p.name for p in others)
+
+
+class _EndedPool:
+    """A stand-in for the local pool's pebble.ProcessPool, for the order in which a worker's end races its answer:
+    the worker runs the problem (here, in this process) and is then reported timed out, as pebble does when its
+    timeout check runs before the answer arrives; ``kill_before_record`` ends it between its files and its record."""
+
+    kill_before_record = False
+
+    def __init__(self, **_):
+        pass
+
+    def schedule(self, fn, args=(), timeout=None):
+        import concurrent.futures
+
+        job = args[1]
+        fn(*args)  # planner.batch.in_pool_worker(solve_job, job, ...): files, then the record, written
+        if self.kill_before_record:
+            (Path(job.out) / RECORD).unlink()
+        fut = concurrent.futures.Future()
+        fut.set_exception(concurrent.futures.TimeoutError())
+        return fut
+
+    def close(self):
+        pass
+
+    stop = join = close
+
+
+@pytest.mark.parametrize("kill_before_record", [False, True])
+def test_a_local_worker_ended_on_its_timeout_as_it_finishes(tmp_path, monkeypatch, kill_before_record):
+    """One writer wins: a worker that wrote its record (its commit, after its files) before the pool ended it keeps
+    it, as a shared-cluster worker that took its token first; ended before its record, the problem is recorded as
+    timed out and the files it wrote are discarded, as a late result on a shared cluster is."""
+    import pebble
+
+    monkeypatch.setattr(_EndedPool, "kill_before_record", kill_before_record)
+    monkeypatch.setattr(pebble, "ProcessPool", _EndedPool)
+    spec = _write(tmp_path, "base.yaml", BASE)
+    out = tmp_path / "out"
+    report = run_batch([spec], out, workers=1, timeout=60.0, progress=False, summary_plots=False)
+    record = json.loads((out / "base" / RECORD).read_text())
+    assert report.records[0]["status"] == record["status"] == _rows(out)["base"]["status"]  # the folder = the report
+    if kill_before_record:
+        assert record["status"] == "timeout" and _listing(out / "base") == [RECORD]
+    else:
+        assert record["status"] == "success" == read_result(out / "base" / "result.json").status
+        assert _listing(out / "base") == [RECORD, "result.json", "schedule.csv"]
