@@ -34,8 +34,9 @@ Backends
   One lane per worker thread, one problem in flight per lane (sent to the
   lane's worker), so a problem's time counts from its start; one over
   ``timeout`` is recorded and cancelled, and on the run's own LocalCluster its
-  worker process is ended (its nanny starts a new one). On a shared cluster it
-  is left to finish, so there a problem is an attempt with a token file
+  worker process is ended (its nanny starts a new one); on a shared cluster it
+  is left to finish. A worker may thus finish after (or while) its timeout is
+  recorded, so there a problem is an attempt with a token file
   ``DIR/<name>/.attempt-<run id>``: its worker writes into a staging folder
   ``DIR/.<name>.<run id>.XXXX.part/`` and moves the files into ``DIR/<name>/`` (then
   ``batch.json``) only if it removes the token first; the client records the
@@ -44,7 +45,8 @@ Backends
   timeout (summary.csv), and the local pool gives none; a rerun redoes it.
   What a killed client (its tokens) or a worker killed by SIGKILL (its staging
   folder) leaves is removed by the next run over ``DIR``, for its problems,
-  before it makes attempts of its own (:func:`clear_stale_attempts`).
+  before it makes attempts of its own (:func:`clear_stale_attempts`); the run's
+  own LocalCluster, once closed, has what its ended workers left removed at once.
 
 Failures: a spec that does not validate, a solver exception, a dead worker or a
 timeout is recorded (status ``error`` / ``timeout`` with the one-line reason)
@@ -91,7 +93,7 @@ from planner.spec import SpecError
 
 #: Per-problem record written last into DIR/<name>/ (the "done" marker).
 RECORD = "batch.json"
-#: A shared-cluster attempt: its token file in DIR/<name>/ (``.attempt-<run id>``), and the suffix of the
+#: A Dask attempt: its token file in DIR/<name>/ (``.attempt-<run id>``), and the suffix of the
 #: staging folder DIR/.<name>.<run id>.XXXX.part/ its worker writes into.
 ATTEMPT_PREFIX = ".attempt-"
 STAGE_SUFFIX = ".part"
@@ -288,7 +290,7 @@ def solve_job(job: Job, plots: bool = False, warm_start: bool = False, attempt: 
 
     Never raises for a problem's own failure: it is recorded as ``error`` with one line.
 
-    ``attempt`` (a shared Dask cluster, whose workers go on after a timeout) is the
+    ``attempt`` (a Dask worker, which can finish after its timeout is recorded) is the
     path of the attempt's token file, made by the client: the files are written into
     a staging folder beside ``job.out`` and moved into place only by the one of
     worker and client that removes the token first (:func:`_commit`); a worker
@@ -325,7 +327,7 @@ def _solve_record(job: Job, plots: bool, warm_start: bool) -> dict:
 
 
 def _solve_staged(job: Job, plots: bool, warm_start: bool, token: Path) -> dict:
-    """:func:`solve_job` on a shared cluster: solve into ``DIR/.<name>.XXXX.part/``, commit only with the token.
+    """:func:`solve_job` on Dask: solve into ``DIR/.<name>.<run id>.XXXX.part/``, commit only with the token.
 
     The problem's folder is not touched until the commit, so a late finisher
     leaves the client's record (``timeout``) and the files beside it as they are;
@@ -699,11 +701,13 @@ def run_dask(jobs: list[Job], done: Callable[[dict], None], client, *, owned: bo
     take them if it is gone), so the worker's solver cache serves the lane's
     structures; ``done(record)`` as each ends.
 
-    On a shared cluster (not ``owned``) a timed-out problem's worker cannot be
-    ended, so each problem runs as an attempt with a token file (``DIR/<name>/.attempt-<run id>``,
+    Each problem runs as an attempt with a token file (``DIR/<name>/.attempt-<run id>``,
     :func:`solve_job`): a timeout is recorded only if the client removes the token
     before the worker does (else the worker is committing its answer and the
-    client waits for it), and a late finisher then discards its files. An
+    client waits for it), and a late finisher then discards its files. On a
+    shared cluster (not ``owned``) a timed-out problem's worker cannot be ended
+    and finishes late; on the run's own cluster it is ended after the timeout is
+    recorded, and may finish in between: either way one writer wins. An
     interrupted run removes the tokens of its problems in flight likewise.
     """
     import uuid
@@ -721,7 +725,6 @@ def run_dask(jobs: list[Job], done: Callable[[dict], None], client, *, owned: bo
     lanes = Lanes(jobs, len(addrs))
     active: dict = {}  # future -> (lane, job, start time)
     run_id = uuid.uuid4().hex[:8]  # RUN_ID
-    shared = not owned
 
     def token(job: Job) -> Path:
         return Path(job.out) / f"{ATTEMPT_PREFIX}{run_id}"
@@ -730,12 +733,9 @@ def run_dask(jobs: list[Job], done: Callable[[dict], None], client, *, owned: bo
         job = lanes.next(lane)
         if job is not None:
             set_aside(job)
-            attempt = ""
-            if shared:
-                token(job).parent.mkdir(parents=True, exist_ok=True)
-                token(job).touch(exist_ok=False)
-                attempt = str(token(job))
-            fut = client.submit(solve_job, job, plots, warm_start, attempt, key=f"trenchplan-{job.name}-{run_id}",
+            token(job).parent.mkdir(parents=True, exist_ok=True)
+            token(job).touch(exist_ok=False)
+            fut = client.submit(solve_job, job, plots, warm_start, str(token(job)), key=f"trenchplan-{job.name}-{run_id}",
                                 pure=False, retries=0, workers=[addrs[lane % len(addrs)]], allow_other_workers=True)
             active[fut] = (lane, job, time.monotonic())
 
@@ -755,10 +755,10 @@ def run_dask(jobs: list[Job], done: Callable[[dict], None], client, *, owned: bo
                     rec = fut.result()
                 except Exception as exc:  # noqa: BLE001 - a lost worker, an unpicklable result...
                     error = _one_line(exc)
-                if shared and _take(token(job)):  # its worker did not commit: nothing of it is in the folder
+                if _take(token(job)):  # its worker did not commit: nothing of it is in the folder
                     rec = _write(failure_record(job, "error", error or "the worker did not write its files"), job)
-                elif error is not None:  # on a shared cluster the worker committed: keep the record it wrote
-                    rec = (_recorded(job) if shared else None) or _write(failure_record(job, "error", error), job)
+                elif error is not None:  # the worker committed: keep the record it wrote
+                    rec = _recorded(job) or _write(failure_record(job, "error", error), job)
                 done(rec)
                 free.append(lane)
             now = time.monotonic()
@@ -768,7 +768,7 @@ def run_dask(jobs: list[Job], done: Callable[[dict], None], client, *, owned: bo
                 hosts = []
                 for fut in late:
                     lane, job, _ = active.pop(fut)
-                    if shared and not _take(token(job)):
+                    if not _take(token(job)):
                         active[fut] = (lane, job, math.inf)  # it finished first and is committing: wait for it
                         continue
                     fut.cancel()
@@ -783,8 +783,7 @@ def run_dask(jobs: list[Job], done: Callable[[dict], None], client, *, owned: bo
     finally:
         for fut, (_, job, _) in active.items():
             fut.cancel()
-            if shared:
-                _take(token(job))  # its worker, if it goes on, discards its result: the folder stays as it is
+            _take(token(job))  # its worker, if it goes on, discards its result: the folder stays as it is
 
 
 def _recorded(job: Job) -> dict | None:
@@ -909,8 +908,13 @@ def run_batch(inputs: Iterable[str | Path], out_dir: str | Path, *, workers: int
     interrupted = False
     try:
         if todo and (scheduler is not None or dask_local):
-            with dask_client(scheduler, workers=n_workers) as (client, owned):
-                run_dask(todo, done, client, owned=owned, timeout=timeout, plots=plots, warm_start=warm_start)
+            owned = False
+            try:
+                with dask_client(scheduler, workers=n_workers) as (client, owned):
+                    run_dask(todo, done, client, owned=owned, timeout=timeout, plots=plots, warm_start=warm_start)
+            finally:
+                if owned:  # its workers are closed: the staging folders of those ended on a timeout go too
+                    clear_stale_attempts(todo)
         elif todo:
             run_local(todo, done, workers=n_workers, timeout=timeout, plots=plots, warm_start=warm_start,
                       max_tasks=max_tasks)

@@ -316,6 +316,13 @@ def _leftovers(out: Path) -> list[str]:
     return sorted(str(p.relative_to(out)) for p in out.rglob(".*"))
 
 
+def _wait_for_the_late_solve(worker, limit: float = 120.0) -> None:
+    """Until the in-process Dask ``worker`` holds no task: a cancelled solve runs on to its end."""
+    deadline = time.monotonic() + limit
+    while worker.state.tasks and time.monotonic() < deadline:
+        time.sleep(0.05)
+
+
 def test_a_late_finisher_on_a_shared_cluster_leaves_its_folder_as_recorded(tmp_path):
     """A shared cluster's worker is not ended on a timeout: the solve finishes later and must not write into the
     folder the client recorded as timed out, beside which the earlier answer must not stay either (it is set aside
@@ -339,9 +346,7 @@ def test_a_late_finisher_on_a_shared_cluster_leaves_its_folder_as_recorded(tmp_p
         first = run_batch([spec], out, scheduler=cluster.scheduler_address, timeout=0.1, progress=False,
                           summary_plots=False)
         assert first.records[0]["status"] == "timeout"
-        deadline = time.monotonic() + 120
-        while worker.state.tasks and time.monotonic() < deadline:  # the cancelled solve runs on: wait for its end
-            time.sleep(0.05)
+        _wait_for_the_late_solve(worker)
         assert worker.state.executed_count == 1 and not worker.state.tasks  # it ran, late, and has ended
         record = json.loads((out / "base" / RECORD).read_text())
         assert record["status"] == _rows(out)["base"]["status"] == "timeout"  # the folder says what the run said
@@ -385,9 +390,7 @@ def test_an_interrupted_run_on_a_shared_cluster_leaves_no_late_result(tmp_path):
         worker = next(iter(cluster.workers.values()))
         with Client(cluster.scheduler_address) as client, pytest.raises(Stop, match="range"):
             run_dask(jobs, stop, client, owned=False, timeout=None, plots=False, warm_start=False)
-        deadline = time.monotonic() + 120
-        while worker.state.tasks and time.monotonic() < deadline:  # the cancelled solve runs on: wait for its end
-            time.sleep(0.05)
+        _wait_for_the_late_solve(worker)
         assert worker.state.executed_count == 2 and not worker.state.tasks  # both ran and have ended
     assert json.loads((out / "range" / RECORD).read_text())["status"] == "error"  # the one that finished
     assert not (out / "base").exists() or sorted(p.name for p in (out / "base").iterdir()) == []
@@ -462,3 +465,35 @@ def test_a_local_worker_ended_on_its_timeout_as_it_finishes(tmp_path, monkeypatc
     else:
         assert record["status"] == "success" == read_result(out / "base" / "result.json").status
         assert _listing(out / "base") == [RECORD, "result.json", "schedule.csv"]
+
+
+def test_a_worker_of_the_run_s_own_cluster_finishing_as_its_timeout_is_recorded(tmp_path, monkeypatch):
+    """On the run's own cluster the client records a timeout, then ends the worker: a worker that finishes in
+    between must not write its record over the client's (the folder would say 'success', the run 'timeout'). The
+    worker is not ended here (an in-process cluster: the end comes 'later'), so its solve runs on to its end."""
+    pytest.importorskip("distributed")
+    import logging
+
+    from distributed import Client, LocalCluster
+
+    import planner.batch as batch
+
+    async def not_yet():
+        pass
+
+    monkeypatch.setattr(batch, "_exit_worker", not_yet)
+    # a soil no other test builds: this process's caches (planner.nlp.build_nlp) do not shorten the build
+    spec = _write(tmp_path, "base.yaml", BASE.replace("soil: toyoura", "soil: {preset: toyoura, friction_angle_deg: 33.7}"))
+    out = tmp_path / "out"
+    jobs, records = batch.collect([spec], out), []
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=False, protocol="tcp", host="127.0.0.1",
+                      dashboard_address=None, silence_logs=logging.ERROR) as cluster:
+        worker = next(iter(cluster.workers.values()))
+        with Client(cluster.scheduler_address) as client:
+            # recorded at the first poll (0.2 s): building and solving the problem takes ~0.7 s
+            batch.run_dask(jobs, records.append, client, owned=True, timeout=0.1, plots=False, warm_start=False)
+        _wait_for_the_late_solve(worker)
+        assert worker.state.executed_count == 1 and not worker.state.tasks
+    assert [r["status"] for r in records] == ["timeout"]
+    assert json.loads((out / "base" / RECORD).read_text())["status"] == "timeout"
+    assert _listing(out / "base") == [RECORD] and _leftovers(out) == []
