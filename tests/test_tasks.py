@@ -385,3 +385,73 @@ def test_a_lead_stops_short_of_an_earlier_trench_when_the_checker_accepts_a_shor
     assert wheel_depths(run.z0, run.height_map, lead)["rear-left"] > 0.02
     lead = np.array([run._along(tuple(poses[0]), -s) for s in np.arange(0.0, d + 1e-9, 0.005)])
     assert max(wheel_depths(run.z0, run.height_map, lead).values()) < 1e-9
+
+
+# -- a pass line across another work's trench ---------------------------------------------------------------
+# Line A: the LEAD_LINE dig pass on fresh ground (its trench on y = 0 is deeper than routes.trench_depth from
+# x = 0.3 m to 0.4 m, where its front-right wheel's rut runs in it). Line B, north-south through that deep
+# part, is another line (another work): its right wheels would drive through A's trench whichever way it runs.
+def north_line(x: float) -> np.ndarray:
+    return np.column_stack([np.full(6, x), np.linspace(-0.4, 0.75, 6)])
+
+
+@pytest.fixture(scope="module")
+def after_line_a(tmp_path_factory):
+    from planner.tasks.work import TaskRun
+
+    spec = short_task(tmp_path_factory.mktemp("crossing"), site={"x_range": [-1.0, 1.6], "y_range": [-1.0, 1.4]},
+                      start={"x": -0.75, "y": 0.0, "heading_deg": 0})
+    run = TaskRun(load_task(spec))
+    lead_dig(run)
+    return run
+
+
+def dig_along(run, line):
+    from planner.targets import lateral_grid, one_side_target
+
+    def target(path, direction):
+        return one_side_target(lateral_grid(ROVER.wheel), [0.0] * len(path), depth=0.01, width=0.05,
+                               bottom_width=0.014, pile_side="left")
+
+    return run.working_pass("dig", line, target, lambda run_, rec: {})
+
+
+def test_a_pass_whose_wheels_would_enter_another_line_trench_fails_naming_the_wheel_and_where(after_line_a):
+    """On main this pass was carried out (driven in reverse) with its front-right wheel through A's trench."""
+    import copy
+
+    from dynamics.multipass import centre_poses_for
+    from planner.tasks.work import TaskFailed
+
+    run = copy.deepcopy(after_line_a)
+    z_a = np.array(run.height_map.z)
+    # the refusal is right: on an independent sampling some wheel of B meets A's open trench, both ways
+    for path in (north_line(0.35), north_line(0.35)[::-1]):
+        depth = wheel_depths(run.z0, run.height_map, densify(centre_poses_for(ROVER, "rear-right", path)))
+        assert max(depth.values()) > run.task.routes.trench_depth, depth
+    with pytest.raises(TaskFailed) as err:
+        dig_along(run, north_line(0.35))
+    msg = err.value.message
+    assert msg.startswith("dig pass 2: no way along the line: ") and "\n" not in msg
+    forward, reverse = msg.removeprefix("dig pass 2: no way along the line: ").split("; ")
+    for part, direction in ((forward, "forward"), (reverse, "reverse")):
+        assert part.startswith(f"{direction}: wheel front-right enters the open trench, not the pass's own work, "
+                               "with the rover at ("), part
+        assert part.endswith(" m along the pass"), part
+    assert np.array_equal(run.height_map.z, z_a)  # refused before it carved
+    assert [r.kind for r in run.records if r.kind != "transit"] == ["dig"]
+
+
+def test_a_pass_beside_another_line_trench_is_carried_out(after_line_a):
+    """The same line 0.85 m further east: no wheel of it meets A's trench, ruts or spoil."""
+    import copy
+
+    from dynamics.multipass import centre_poses_for
+
+    run = copy.deepcopy(after_line_a)
+    for path in (north_line(1.2), north_line(1.2)[::-1]):
+        depth = wheel_depths(run.z0, run.height_map, densify(centre_poses_for(ROVER, "rear-right", path)))
+        assert max(depth.values()) < 1e-9, depth
+    rec = dig_along(run, north_line(1.2))
+    assert rec.message.startswith("dig pass 2 (") and run.n_working == 2
+    assert np.min(run.height_map.z - run.z0) < -run.task.routes.trench_depth  # it dug

@@ -22,9 +22,10 @@ about ``rho - b / 2 + 2 h`` (10 mm + 2 h for the K10 mini wheel): a wheel may be
 rejected that far from a trench edge, never accepted inside one.
 
 ``exempt`` (a node mask) takes nodes out of the trench and pile masks before the
-dilation: the working passes' leads are checked with the pass's own tracks
-exempt (:meth:`planner.tasks.work.TaskRun.own_nodes`); the cable corridor is
-never exempt.
+dilation: the working passes' stations and leads are checked with the pass's
+own tracks exempt (:meth:`planner.tasks.work.TaskRun.own_nodes`); the cable
+corridor is never exempt (the stations of the cable's own passes are checked
+without it).
 """
 
 from __future__ import annotations

@@ -40,6 +40,9 @@ MIN_TARGET = 0.002
 #: targets left the floor where it was; with 10 mm each pass gains.
 MIN_DIG_TARGET = 0.010
 
+#: The work (planner.tasks.work, Own work) of every dig and backfill pass and of the laid cable's corridor.
+WORK = "cable"
+
 #: Largest depth or height one pass's target asks for, as a fraction of the wheel radius.
 MAX_TARGET_FRACTION = 0.4
 
@@ -69,7 +72,7 @@ def plan_cable_burial(run: TaskRun) -> dict:
 
     def work(*args):
         try:
-            run.working_pass(*args)
+            run.working_pass(*args, work=WORK)  # dig and backfill passes work one trench and its spoil
         except TaskFailed as exc:  # a pass that cannot be done: report with what is known
             exc.details = exc.details or dict(block)
             raise
@@ -115,7 +118,7 @@ def plan_cable_burial(run: TaskRun) -> dict:
     floor_at_lay = floor(run)
     top_z = floor_at_lay + cable.diameter
     block.update(top_z=top_z.tolist(), floor_depth=(z0_route - floor_at_lay).tolist())
-    run.cable_route, run.cable_half_width = route, cable.corridor_half_width
+    run.cable_route, run.cable_half_width, run.cable_work = route, cable.corridor_half_width, WORK
     lay_path = np.column_stack([route, np.zeros(len(route))])
     run.lay(PassRecord("lay", lay_path, f"cable laid on the trench floor along {len(route)} route points",
                        achieved={"top_z": top_z.tolist()}))

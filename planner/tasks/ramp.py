@@ -109,7 +109,8 @@ def plan_ramp(run: TaskRun) -> dict:
         n_line = n_lines[side]
         lines[side] = a0 + s_line[:, None] * u + n_line * right
         try:
-            run.working_pass("pile", lines[side], lambda path, direction, n=n_line: pile(path, direction, n), measure)
+            run.working_pass("pile", lines[side], lambda path, direction, n=n_line: pile(path, direction, n), measure,
+                             work="ramp")  # the borrow lines on either side and the footprint: one work
         except TaskFailed as exc:  # report with what is known
             exc.details = exc.details or {"footprint": [list(p) for p in ramp.footprint],
                                           "axis": [list(p) for p in ramp.axis], "target_height": ramp.target_height}

@@ -20,17 +20,44 @@ obstacles (the whole rover footprint) and against every keep-out but the
 pass's own tracks. Transits and leads do not change the terrain (the routes
 planner reads the height map; only working passes carve it).
 
+Own work. Every working pass works one **work**, named by a key (the
+``work`` of :meth:`TaskRun.working_pass`): ``"cable"`` for every dig and
+backfill pass of a cable burial (the dig passes deepen one trench along one
+line; the backfill passes, each on its own line along the spoil ridge, push
+that trench's spoil back into it), ``"ramp"`` for every pile pass of a ramp
+(the borrow lines on either side and the footprint they fill); by default the
+pass's line itself (its coordinates: passes along the same line are one work).
+After each pass the nodes it turned into trench or pile are labelled with its
+work (:attr:`TaskRun.made_by`; a node that is neither any more loses its
+label). The laid cable's corridor belongs to the cable's work.
+
 Leads and the keep-out. The pass's **own tracks** (:meth:`TaskRun.own_nodes`)
 are the trench and pile nodes that the transit checker's wheel lookups see from
 the rover's four wheels over the pass's own stations
 (:meth:`planner.routes.KeepOut.seen_nodes`: within the lookups' dilation radius
 of the paths of the lookup points: for the K10 mini on a 10 mm grid up to 63 mm
 beside a wheel's centre and 87 mm beyond it at the first and last stations),
-i.e. what the pass drives over anyway (its line's
-trench and ruts from earlier passes, the spoil it works); for the lead-out also
-every node the pass itself turned into trench or pile. Nothing is prolonged
-along the line beyond the stations, and the cable corridor is never the pass's
-own. At every pose of a lead no wheel may meet (with the transit checker's
+i.e. what the pass drives over anyway (its line's trench and ruts from earlier
+passes, the spoil it works), but those another work made; for the lead-out
+also every node the pass itself turned into trench or pile. (A node no pass
+made, as on a map edited by hand, counts as the pass's own where it is seen.)
+Nothing is prolonged along the line beyond the stations, and the cable corridor
+is never the pass's own on its leads.
+
+Stations. Along the pass's stations (every ``LEAD_STEP``, all four wheels,
+the trenching wheel too) no wheel may meet a trench or pile that is not the
+pass's own, nor the cable corridor unless the pass is of the cable's work (its
+backfill passes work beside the cable: on the shipped task the front-right
+wheel of the backfill pass runs over the cable where the route bends, within
+0.1 mm of its axis, the corridor 10 mm; it is not checked there). A direction that would fails with which wheel meets what
+and where ("dig pass 2: no way along the line: forward: wheel front-right
+enters the open trench, not the pass's own work, with the rover at (0.200 m,
+-0.240 m), 0.01 m along the pass; reverse: ..."); the other direction is tried.
+Own work is by work, not by place: a line that meets its own work elsewhere (a
+cable route that crosses itself or doubles back within a track width) drives
+through it.
+
+Leads. At every pose of a lead no wheel may meet (with the transit checker's
 conservative lookup) a trench or pile node that is not the pass's own, nor the
 cable corridor: another trench or pile already dug beside or across the lead,
 a corridor it would cross. A lead that would is stopped short of it: if the
@@ -44,13 +71,11 @@ are tried first; with no lead-in either way the task fails naming the pass, the
 wheel, the keep-out and where ("dig pass 2: no way along the line: forward: no
 clear lead-in within 1.2 m (wheel rear-left enters the open trench, not the
 pass's own tracks, with the rover at ...)"); a lead-out found blocked after the
-pass fails the same way. Keep-out under the pass's stations (another trench
-its line crosses) is the pass's own by this rule: the stations themselves are
-checked against the site and obstacles only.
+pass fails the same way.
 
 Order. Each working pass can be driven either way along its line; of the
-directions whose rover footprint clears the obstacles (and, first, whose leads
-are unhindered, above), the one whose lead-in
+directions whose rover footprint clears the obstacles and whose stations meet
+no other work (and, first, whose leads are unhindered, above), the one whose lead-in
 pose is nearest to the rover (Reeds-Shepp distance with the rover's turning
 radius, OMPL's ``ReedsSheppStateSpace``) is planned first, the other if that
 transit fails: a greedy nearest-start order that turns dig and backfill passes
@@ -207,9 +232,14 @@ class TaskRun:
         self.records: list[PassRecord] = []
         self.cable_route: np.ndarray | None = None
         self.cable_half_width = 0.0
+        self.cable_work = None  # the work that laid the cable: its passes work beside the corridor
         self.timing = {"ompl": 0.0, "nlp": 0.0, "terrain": 0.0}
         self.n_working = 0
         self.snapshots: list = []  # (label, z) after each working pass, for the pass-by-pass strip
+        # The work each trench or pile node belongs to (module doc, Own work): 1 + the index in ``works``
+        # of the work of the pass that turned it into trench or pile; 0 for none.
+        self.works: list = []
+        self.made_by = np.zeros(self.height_map.z.shape, dtype=np.int32)
         why = self.site.footprint_violation(self.footprint, *self.pose)
         if why is not None:
             raise TaskFailed("infeasible", f"start pose ({self.pose[0]:g} m, {self.pose[1]:g} m): rover footprint {why}")
@@ -238,13 +268,21 @@ class TaskRun:
         return RouteChecker(self.site, self.keepout(), terrain, exempt_wheels=(),
                             traction_margin=t.routes.traction_margin)
 
-    def own_nodes(self, poses: np.ndarray, before: np.ndarray | None = None) -> np.ndarray:
-        """The pass's own tracks: the node mask (nx, ny) its leads may run over (module doc, Leads).
+    def work_id(self, work) -> int:
+        """The label (>= 1) of ``work`` (any hashable key naming what a pass works) in :attr:`made_by`."""
+        if work not in self.works:
+            self.works.append(work)
+        return self.works.index(work) + 1
+
+    def own_nodes(self, poses: np.ndarray, before: np.ndarray | None = None, work=None) -> np.ndarray:
+        """The pass's own tracks: the node mask (nx, ny) its stations and leads may run over (module doc).
 
         The nodes the transit checker's trench and pile lookups see from the rover's wheels
         over the pass's centre ``poses`` (N, 3) (:meth:`planner.routes.KeepOut.seen_nodes`:
-        what the pass itself drives over); and, with ``before`` (the trench-or-pile node
-        mask before the pass), the nodes the pass itself turned into trench or pile.
+        what the pass itself drives over) but those that another work's passes made (with
+        ``work``, the key of this pass's work: :meth:`work_id`); and, with ``before`` (the
+        trench-or-pile node mask before the pass), the nodes the pass itself turned into
+        trench or pile.
         """
         from dynamics.multipass import wheel_poses
 
@@ -252,16 +290,32 @@ class TaskRun:
         own = np.zeros(ko.height_map.z.shape, dtype=bool)
         for xy in wheel_poses(rover, poses).values():
             own |= ko.seen_nodes(rover.wheel, np.column_stack([xy, poses[:, 2]]))
+        if work is not None:
+            own &= (self.made_by == 0) | (self.made_by == self.work_id(work))
         if before is not None:
             trench, pile = ko.node_masks()
             own |= (trench | pile) & ~before
         return own
 
-    def lead_checker(self, own: np.ndarray, base):
-        """``base`` (the transit checker) with the pass's ``own`` nodes exempt from its keep-out: the leads' check."""
+    def mark_work(self, before: np.ndarray, work) -> None:
+        """After a pass of ``work``: label the nodes it turned into trench or pile (``before``: the mask before it).
+
+        Nodes that are no longer trench or pile lose their label; the others keep theirs.
+        """
+        trench, pile = self.keepout().node_masks()
+        now = trench | pile
+        self.made_by[~now] = 0
+        self.made_by[now & ~before] = self.work_id(work)
+
+    def lead_checker(self, own: np.ndarray, base, corridor: bool = True):
+        """``base`` (the transit checker) with the pass's ``own`` nodes exempt from its keep-out: the leads' check.
+
+        ``corridor=False``: without the cable corridor (the stations of the cable's own passes).
+        """
         from planner.routes.validity import RouteChecker
 
-        return RouteChecker(self.site, replace(base.keepout, exempt=own), base.terrain,
+        keepout = replace(base.keepout, exempt=own) if corridor else replace(base.keepout, exempt=own, cable_route=None)
+        return RouteChecker(self.site, keepout, base.terrain,
                             exempt_wheels=base.exempt_wheels, traction_margin=base.traction_margin)
 
     # -- geometry of a pass ---------------------------------------------------------
@@ -274,6 +328,25 @@ class TaskRun:
                 why = self.site.footprint_violation(self.footprint, *p)
                 if why is not None:
                     return f"rover footprint {why} at ({p[0]:.3f} m, {p[1]:.3f} m)"
+        return None
+
+    def stations_clear(self, poses: np.ndarray, other) -> str | None:
+        """None if no wheel meets ``other``'s keep-out along the pass's centre ``poses`` (every LEAD_STEP), else why.
+
+        ``other`` is the :meth:`lead_checker` (the pass's own tracks exempt): a trench or pile
+        of another work, or the cable corridor, under the pass's stations.
+        """
+        arcs = arc_lengths(poses[:, :2])
+        for k, (a, b) in enumerate(zip(poses[:-1], poses[1:])):
+            n = max(1, math.ceil(np.linalg.norm(b[:2] - a[:2]) / LEAD_STEP))
+            turn = math.remainder(b[2] - a[2], 2 * math.pi)
+            for i in range(n + 1):
+                f = i / n
+                x, y = a[:2] + (b[:2] - a[:2]) * f
+                why = other.wheel_violation(x, y, a[2] + turn * f)
+                if why is not None:
+                    return (f"{why}, not the pass's own work, with the rover at ({x:.3f} m, {y:.3f} m), "
+                            f"{arcs[k] + f * (arcs[k + 1] - arcs[k]):.2f} m along the pass")
         return None
 
     def blocked(self, pose, sign: int, other, n: int) -> tuple[int | None, str | None]:
@@ -363,14 +436,19 @@ class TaskRun:
                           energy=float(plan.energy or 0.0), timing={"ompl": plan.planning_time})
 
     # -- working passes -------------------------------------------------------------
-    def working_pass(self, kind: str, line: np.ndarray, make_target, measure, *, reversible: bool = True) -> PassRecord:
+    def working_pass(self, kind: str, line: np.ndarray, make_target, measure, *, reversible: bool = True,
+                     work=None) -> PassRecord:
         """Plan and carry out one working pass along ``line`` (the trenching wheel's path, either direction).
 
         ``make_target(wheel_path, direction) -> Target`` builds the pass's target from the
         current terrain (lateral y right of travel); ``measure(run) -> dict`` is what the
-        terrain shows after it (stored in the record's ``achieved``).
+        terrain shows after it (stored in the record's ``achieved``). ``work`` (a hashable
+        key) names what the pass works (module doc, Own work): passes of one work may drive
+        over each other's trenches and piles; None: the line itself (its coordinates).
         """
         t = self.task
+        if work is None:
+            work = ("line", np.round(np.asarray(line, dtype=float), 9).tobytes())
         label = f"{kind} pass {self.n_working + 1}"
         candidates, reasons = [], []
         checker = self.checker()
@@ -381,7 +459,14 @@ class TaskRun:
             if why is not None:
                 reasons.append(f"{direction}: {why}")
                 continue
-            other = self.lead_checker(self.own_nodes(poses), checker)
+            own = self.own_nodes(poses, work=work)
+            other = self.lead_checker(own, checker)
+            # the cable's own (backfill) passes work beside its corridor: not kept out under their stations
+            why = self.stations_clear(poses, other if work != self.cable_work else
+                                      self.lead_checker(own, checker, corridor=False))
+            if why is not None:
+                reasons.append(f"{direction}: {why}")
+                continue
             d_in, why_in, note_in = self.lead(tuple(poses[0]), -1, checker, other)
             if why_in is not None:
                 reasons.append(f"{direction}: no clear lead-in within {t.routes.max_lead:g} m ({why_in})")
@@ -433,7 +518,8 @@ class TaskRun:
         self.height_map = outcome.height_map
         checker = self.checker()
         d_out, why_out, note_out = self.lead(tuple(poses[-1]), +1, checker,
-                                             self.lead_checker(self.own_nodes(poses, before), checker))
+                                             self.lead_checker(self.own_nodes(poses, before, work), checker))
+        self.mark_work(before, work)
         if why_out is not None:
             raise TaskFailed("infeasible", f"{label}: no clear lead-out within {t.routes.max_lead:g} m ({why_out})")
         post = self._along(tuple(poses[-1]), d_out)
