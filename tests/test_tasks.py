@@ -6,6 +6,7 @@ import json
 import math
 import subprocess
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -455,3 +456,23 @@ def test_a_pass_beside_another_line_trench_is_carried_out(after_line_a):
     rec = dig_along(run, north_line(1.2))
     assert rec.message.startswith("dig pass 2 (") and run.n_working == 2
     assert np.min(run.height_map.z - run.z0) < -run.task.routes.trench_depth  # it dug
+
+
+def test_the_footprint_check_turns_the_short_way_between_headings_either_side_of_pi(tmp_path):
+    # Two poses 7.5 cm apart heading west, whose arctan2 headings straddle +-pi: the rover does not turn,
+    # so an obstacle off its side, beyond its half-width and half-length, is clear. A linear blend of the
+    # headings would sweep the rectangle through a half turn and meet it with a corner (a false "hits").
+    from planner.tasks.work import TaskRun
+
+    run = TaskRun(load_task(short_task(tmp_path)))
+    a, b = run.footprint.half_length, run.footprint.half_width
+    r, y0 = 0.005, 0.1
+    x0, x1 = 0.34, 0.265  # checked every 1 cm: 8 steps
+    x, yaw = x0 + 3 / 8 * (x1 - x0), math.pi / 4  # the blend's pose 3/8 of the way; its front-left corner:
+    corner = (x + a * math.cos(yaw) - b * math.sin(yaw), y0 + a * math.sin(yaw) + b * math.cos(yaw))
+    obstacle = (corner[0], corner[1] - 0.5 * r, r)
+    assert obstacle[1] - r - y0 > max(a, b) + 0.02  # clear of the rover heading west (or east) anywhere
+    run.site = replace(run.site, circles=(obstacle,))
+    assert run.site.footprint_violation(run.footprint, x, y0, yaw) == "hits obstacle circle 0"
+    poses = np.array([[x0, y0, math.pi - 1e-3], [x1, y0, -math.pi + 1e-3]])
+    assert run.footprint_clear(poses) is None

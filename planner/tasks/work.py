@@ -198,6 +198,22 @@ def offset(path, distance: float) -> np.ndarray:
     return p + distance * right_normals(p)
 
 
+def along_poses(poses: np.ndarray):
+    """(k, f, x, y, heading) every LEAD_STEP along centre poses (N, 3): segment k, fraction f in [0, 1].
+
+    The heading turns the short way between neighbouring poses (headings from
+    arctan2 jump by 2 pi where a path runs along -x; a plain linear blend would
+    sweep the rover through a half turn between two stations 1 cm apart).
+    """
+    for k, (a, b) in enumerate(zip(poses[:-1], poses[1:])):
+        n = max(1, math.ceil(np.linalg.norm(b[:2] - a[:2]) / LEAD_STEP))
+        turn = math.remainder(b[2] - a[2], 2 * math.pi)
+        for i in range(n + 1):
+            f = i / n
+            x, y = a[:2] + (b[:2] - a[:2]) * f
+            yield k, f, float(x), float(y), float(a[2] + turn * f)
+
+
 def arc_lengths(path) -> np.ndarray:
     p = np.asarray(path, dtype=float)
     return np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(p, axis=0), axis=1))])
@@ -321,13 +337,10 @@ class TaskRun:
     # -- geometry of a pass ---------------------------------------------------------
     def footprint_clear(self, poses: np.ndarray) -> str | None:
         """None if the rover footprint clears the site and obstacles along the poses (every LEAD_STEP), else why."""
-        for a, b in zip(poses[:-1], poses[1:]):
-            n = max(1, math.ceil(np.linalg.norm(b[:2] - a[:2]) / LEAD_STEP))
-            for i in range(n + 1):
-                p = a + (b - a) * (i / n)
-                why = self.site.footprint_violation(self.footprint, *p)
-                if why is not None:
-                    return f"rover footprint {why} at ({p[0]:.3f} m, {p[1]:.3f} m)"
+        for _, _, x, y, yaw in along_poses(poses):
+            why = self.site.footprint_violation(self.footprint, x, y, yaw)
+            if why is not None:
+                return f"rover footprint {why} at ({x:.3f} m, {y:.3f} m)"
         return None
 
     def stations_clear(self, poses: np.ndarray, other) -> str | None:
@@ -337,16 +350,11 @@ class TaskRun:
         of another work, or the cable corridor, under the pass's stations.
         """
         arcs = arc_lengths(poses[:, :2])
-        for k, (a, b) in enumerate(zip(poses[:-1], poses[1:])):
-            n = max(1, math.ceil(np.linalg.norm(b[:2] - a[:2]) / LEAD_STEP))
-            turn = math.remainder(b[2] - a[2], 2 * math.pi)
-            for i in range(n + 1):
-                f = i / n
-                x, y = a[:2] + (b[:2] - a[:2]) * f
-                why = other.wheel_violation(x, y, a[2] + turn * f)
-                if why is not None:
-                    return (f"{why}, not the pass's own work, with the rover at ({x:.3f} m, {y:.3f} m), "
-                            f"{arcs[k] + f * (arcs[k + 1] - arcs[k]):.2f} m along the pass")
+        for k, f, x, y, yaw in along_poses(poses):
+            why = other.wheel_violation(x, y, yaw)
+            if why is not None:
+                return (f"{why}, not the pass's own work, with the rover at ({x:.3f} m, {y:.3f} m), "
+                        f"{arcs[k] + f * (arcs[k + 1] - arcs[k]):.2f} m along the pass")
         return None
 
     def blocked(self, pose, sign: int, other, n: int) -> tuple[int | None, str | None]:
