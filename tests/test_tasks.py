@@ -78,6 +78,33 @@ def test_shipped_cable_burial_is_completed_and_the_cover_holds_on_the_final_map(
         assert name in paths and paths[name].stat().st_size > 0
 
 
+def test_a_backfill_wheel_over_the_laid_cable_is_said_in_its_pass_message(cable):
+    # The backfill passes work beside the cable's corridor, so it is not kept out under their stations;
+    # where a wheel other than the trenching one runs over it (the shipped route's bends), the pass says
+    # so. An independent check: that wheel's contact point, every 5 mm of the pass, comes within its
+    # half-width of the cable's axis.
+    _, _, js, _ = cable
+    route = np.asarray(js["cable"]["route"])
+    r = rover("k10-mini")
+    said = [p for p in js["passes"] if p["kind"] == "backfill" and "; over the laid cable: wheel " in p["message"]]
+    assert said, "no backfill pass says it runs over the cable on the shipped route"
+    for p in said:
+        wheel = p["message"].split("; over the laid cable: wheel ")[1].split(" ")[0]
+        path = np.asarray(p["path"])
+        poses = []
+        for a, b in zip(path[:-1], path[1:]):
+            n = max(1, int(np.ceil(np.linalg.norm(b[:2] - a[:2]) / 0.005)))
+            turn = np.remainder(b[2] - a[2] + np.pi, 2 * np.pi) - np.pi
+            poses += [[*(a[:2] + (b[:2] - a[:2]) * f), a[2] + turn * f] for f in np.arange(n) / n]
+        contact = wheel_poses(r, np.array(poses))[wheel]
+        seg_a, seg_b = route[:-1], route[1:]
+        d = seg_b - seg_a
+        rel = contact[:, None, :] - seg_a[None, :, :]
+        t = np.clip(np.einsum("psk,sk->ps", rel, d) / np.einsum("sk,sk->s", d, d), 0, 1)
+        gap = np.linalg.norm(rel - t[..., None] * d[None, :, :], axis=2).min()
+        assert gap < 0.5 * r.wheel.width
+
+
 def test_a_task_result_reads_back_from_its_files_and_plot_redraws_its_figures(cable, tmp_path):
     from planner.cli import main
     from planner.output import read_any_result

@@ -47,9 +47,12 @@ is never the pass's own on its leads.
 Stations. Along the pass's stations (every ``LEAD_STEP``, all four wheels,
 the trenching wheel too) no wheel may meet a trench or pile that is not the
 pass's own, nor the cable corridor unless the pass is of the cable's work (its
-backfill passes work beside the cable: on the shipped task the front-right
-wheel of the backfill pass runs over the cable where the route bends, within
-0.1 mm of its axis, the corridor 10 mm; it is not checked there). A direction that would fails with which wheel meets what
+backfill passes work beside the cable: it is not refused there, but the first
+wheel found over the corridor is said in the pass's message, "; over the laid
+cable: wheel front-right enters the cable corridor, with the rover at ...";
+on the shipped task the front-right wheel's contact point passes within 9 mm
+of the cable's axis where the route bends, its tread 50 mm wide). A direction
+that would fails with which wheel meets what
 and where ("dig pass 2: no way along the line: forward: wheel front-right
 enters the open trench, not the pass's own work, with the rover at (0.200 m,
 -0.240 m), 0.01 m along the pass; reverse: ..."); the other direction is tried.
@@ -343,17 +346,18 @@ class TaskRun:
                 return f"rover footprint {why} at ({x:.3f} m, {y:.3f} m)"
         return None
 
-    def stations_clear(self, poses: np.ndarray, other) -> str | None:
+    def stations_clear(self, poses: np.ndarray, other, whose: str | None = "not the pass's own work") -> str | None:
         """None if no wheel meets ``other``'s keep-out along the pass's centre ``poses`` (every LEAD_STEP), else why.
 
         ``other`` is the :meth:`lead_checker` (the pass's own tracks exempt): a trench or pile
-        of another work, or the cable corridor, under the pass's stations.
+        of another work, or the cable corridor, under the pass's stations. ``whose``: said
+        after what the wheel meets (None: nothing).
         """
         arcs = arc_lengths(poses[:, :2])
         for k, f, x, y, yaw in along_poses(poses):
             why = other.wheel_violation(x, y, yaw)
             if why is not None:
-                return (f"{why}, not the pass's own work, with the rover at ({x:.3f} m, {y:.3f} m), "
+                return (f"{why}{', ' + whose if whose else ''}, with the rover at ({x:.3f} m, {y:.3f} m), "
                         f"{arcs[k] + f * (arcs[k + 1] - arcs[k]):.2f} m along the pass")
         return None
 
@@ -469,12 +473,15 @@ class TaskRun:
                 continue
             own = self.own_nodes(poses, work=work)
             other = self.lead_checker(own, checker)
-            # the cable's own (backfill) passes work beside its corridor: not kept out under their stations
-            why = self.stations_clear(poses, other if work != self.cable_work else
+            # the cable's own (backfill) passes work beside its corridor: not kept out under their stations,
+            # but a wheel that passes over the laid cable is said in the pass's message
+            cable_pass = work == self.cable_work
+            why = self.stations_clear(poses, other if not cable_pass else
                                       self.lead_checker(own, checker, corridor=False))
             if why is not None:
                 reasons.append(f"{direction}: {why}")
                 continue
+            over = self.stations_clear(poses, other, whose=None) if cable_pass else None
             d_in, why_in, note_in = self.lead(tuple(poses[0]), -1, checker, other)
             if why_in is not None:
                 reasons.append(f"{direction}: no clear lead-in within {t.routes.max_lead:g} m ({why_in})")
@@ -484,12 +491,13 @@ class TaskRun:
             out_block, _ = self.blocked(tuple(poses[-1]), +1, other, n_lead)
             pre = self._along(tuple(poses[0]), -d_in)
             tier = int(bool(note_in) or out_block is not None)  # a direction with both leads unhindered first
-            candidates.append((tier, self._rs_distance(self.pose, pre), direction, path, poses, d_in, note_in, pre))
+            candidates.append((tier, self._rs_distance(self.pose, pre), direction, path, poses, d_in, note_in, pre,
+                               over))
         if not candidates:
             raise TaskFailed("infeasible", f"{label}: no way along the line: " + "; ".join(reasons))
         candidates.sort(key=lambda c: c[:2])
         transit = None
-        for _, _, direction, path, poses, d_in, note_in, pre in candidates:
+        for _, _, direction, path, poses, d_in, note_in, pre, over in candidates:
             transit = self.transit(pre)
             if isinstance(transit, PassRecord):
                 break
@@ -542,6 +550,8 @@ class TaskRun:
                      "s_d": float(st.s_d), "sinkage": float(st.sinkage), "planned_depth": float(st.depth)}
                     for a, st in zip(arcs, result.stations)]
         notes = "".join(f"; {name} {note}" for name, note in (("lead-in", note_in), ("lead-out", note_out)) if note)
+        if over is not None:
+            notes += f"; over the laid cable: {over}"
         rec = PassRecord(kind, full, f"{label} ({direction}): {result.message}{notes}", wheel_path=path,
                          stations=stations,
                          duration=float(arcs[-1] / t.speed + (d_in + d_out) / t.routes.max_speed),
