@@ -376,12 +376,17 @@ def within_exponent_limit(base: Soil, values: dict) -> tuple[dict, float]:
 
 
 def fit(trials: Trials, wheel: Wheel, base: Soil, names, *, settings: FitSettings = FitSettings(),
-        name: str = "calibrated", source: str = "") -> FitResult:
-    """Weighted least-squares fit of ``names`` (Soil fields) to ``trials``; best start on the exact model."""
+        name: str = "calibrated", source: str = "", on_step=None) -> FitResult:
+    """Weighted least-squares fit of ``names`` (Soil fields) to ``trials``; best start on the exact model.
+
+    ``on_step(line, advance)``, if given, is called once per start with a one-line
+    summary (IPOPT status, exact objective) and ``advance`` 1 (a progress counter).
+    """
     names = _check_names(base, names)
     solver, lbx, ubx = _nlp(base, wheel, trials, names, settings)
     best, records = None, []
-    for u0 in _starts(base, names, settings):
+    starts = _starts(base, names, settings)
+    for k, u0 in enumerate(starts):
         start_soil, u0 = _valid_start(base, names, u0, name, source)
         z0 = evaluate_wheel(start_soil, wheel, slip_ratio=np.minimum(trials.slip_ratio, 0.999),
                             slip_angle=trials.slip_angle, load=trials.load)["sinkage"]
@@ -398,25 +403,33 @@ def fit(trials: Trials, wheel: Wheel, base: Soil, names, *, settings: FitSetting
         records.append(rec)
         if best is None or j < best[0]:
             best = (j, soil, pred)
+        if on_step is not None:
+            on_step(f"start {k + 1}/{len(starts)}: {rec['status']}, exact objective {j:.6g}", 1)
     assert best is not None
     return FitResult(soil=best[1], names=names, objective=best[0], starts=records, prediction=best[2])
 
 
 # -- cross-validation, report, plots --------------------------------------------------------------
 
-def cross_validate(trials: Trials, wheel: Wheel, base: Soil, names, *, settings: FitSettings = FitSettings()
-                   ) -> list[dict]:
+def cross_validate(trials: Trials, wheel: Wheel, base: Soil, names, *, settings: FitSettings = FitSettings(),
+                   on_step=None) -> list[dict]:
     """Leave one slip angle out: fit on the others, predict the left-out angle on the exact model.
 
     Returns one row per slip angle: the left-out RMS (:func:`rms_rows` of the
-    left-out trials, group "all") and the fitted values.
+    left-out trials, group "all") and the fitted values. ``on_step`` as in
+    :func:`fit` (its lines prefixed with the left-out angle), and once per
+    angle with the left-out RMS (``advance`` 0).
     """
     rows = []
     for a in np.unique(trials.slip_angle_deg):
         out = trials.slip_angle_deg == a
-        res = fit(trials.subset(~out), wheel, base, names, settings=settings)
+        step = None if on_step is None else (lambda line, n, a=a: on_step(f"{a:g} deg left out, {line}", n))
+        res = fit(trials.subset(~out), wheel, base, names, settings=settings, on_step=step)
         left = trials.subset(out)
         row = rms_rows(left, predict(res.soil, wheel, left))[-1]
+        if on_step is not None:
+            on_step(f"{a:g} deg left out: RMS Fx {row['Fx']:.2f} N, Fy {row['Fy']:.2f} N, "
+                    f"sinkage {row['sinkage_mm']:.1f} mm", 0)
         rows.append({**row, "group": f"{a:g} deg left out",
                      "values": {n: float(getattr(res.soil, n)) for n in names}})
     return rows
@@ -548,8 +561,12 @@ def plot_force_slip(trials: Trials, wheel: Wheel, soils: dict[str, Soil]):
 
 def calibrate_file(trials_path: str, wheel: Wheel, base: Soil, names, out: str, *,
                    settings: FitSettings = FitSettings(), cross_validation: bool = False,
-                   name: str | None = None) -> dict:
+                   name: str | None = None, progress: bool | None = None) -> dict:
     """The ``trenchplan calibrate`` job: fit, write the soil file, the report and the plots.
+
+    ``progress``: a progress bar over the fits (starts, and per left-out angle) on
+    stderr with a line per start and per left-out angle; None: when stderr is a
+    terminal.
 
     Files (atomically): ``out`` (the fitted soil, :mod:`planner.soil_file`),
     ``<out stem>_report.md``, ``<out stem>_parity.png``,
@@ -574,8 +591,22 @@ def calibrate_file(trials_path: str, wheel: Wheel, base: Soil, names, out: str, 
     name = name or outp.stem
     source = (f"trenchplan calibrate {trials_path} --wheel {wheel.name} --soil {base.name} "
               f"--fit {','.join(names)}")
-    result = fit(trials, wheel, base, names, settings=settings, name=name, source=source)
-    cv = cross_validate(trials, wheel, base, names, settings=settings) if cross_validation else None
+    import sys
+
+    from tqdm import tqdm
+
+    show = sys.stderr.isatty() if progress is None else progress
+    folds = len(np.unique(trials.slip_angle_deg)) if cross_validation else 0
+    with tqdm(total=settings.starts * (1 + folds), disable=not show, unit="fit", file=sys.stderr,
+              dynamic_ncols=True) as bar:
+        def on_step(line: str, advance: int) -> None:
+            bar.update(advance)
+            if show:
+                bar.write(line, file=sys.stderr)
+
+        result = fit(trials, wheel, base, names, settings=settings, name=name, source=source, on_step=on_step)
+        cv = (cross_validate(trials, wheel, base, names, settings=settings, on_step=on_step)
+              if cross_validation else None)
     report = report_text(trials, wheel, base, result, settings, cv)
     paths = {"report": atomic_write_text(places["report"], report)}
     import matplotlib.pyplot as plt

@@ -179,3 +179,20 @@ def test_cli_calibrate_writes_soil_report_and_plots(tmp_path, capsys):
                  "--out", str(out)]) == 2
     assert "fit = 'nope' is unknown" in capsys.readouterr().err
     assert not math.isnan(fitted.k_phi)
+
+
+def test_cli_calibrate_progress_is_a_line_per_start_and_per_left_out_angle_on_stderr(tmp_path, capsys):
+    truth = soil("testbed-sand").replace(k_phi=5.0e6)
+    csv = write_csv(tmp_path / "t.csv", synthetic(truth, angles=(30, 60), slips=(-0.3, 0.6)))
+    args = ["calibrate", str(csv), "--wheel", "k10-testbed", "--soil", "testbed-sand", "--fit", "k_phi",
+            "--out", str(tmp_path / "s.yaml"), "--starts", "2", "--cross-validate"]
+    assert main(args + ["--progress"]) == 0
+    captured = capsys.readouterr()
+    lines = [ln for ln in captured.err.replace("\r", "\n").splitlines() if ln.startswith(("start", "30", "60"))]
+    assert [ln.split(":")[0] for ln in lines] == [
+        "start 1/2", "start 2/2", "30 deg left out, start 1/2", "30 deg left out, start 2/2", "30 deg left out",
+        "60 deg left out, start 1/2", "60 deg left out, start 2/2", "60 deg left out"]
+    assert "exact objective" in lines[0] and "RMS Fx" in lines[4]
+    assert "start 1/2" not in captured.out  # the report on stdout is unchanged
+    assert main(args + ["--no-progress"]) == 0
+    assert capsys.readouterr().err == ""

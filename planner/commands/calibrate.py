@@ -4,7 +4,9 @@ Weighted least-squares fit of the listed soil parameters to measured
 single-wheel trials (:func:`planner.calibrate.calibrate_file`). Writes the
 fitted soil (usable as ``soil: {file: soil.yaml}`` in a spec and as
 ``--soil soil.yaml``), ``<stem>_report.md`` and two PNGs beside it; prints the
-report. Exit status 0, or 2 for bad input.
+report. ``--progress`` (default when stderr is a terminal): a progress bar over
+the fits and a line per start and per left-out slip angle on stderr. Exit
+status 0, or 2 for bad input.
 """
 
 from __future__ import annotations
@@ -30,6 +32,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help=f"sinkage weight 1/sigma^2 [mm] (default {d.sigma_sinkage * 1e3:g})")
     p.add_argument("--cross-validate", action="store_true",
                    help="also leave each slip angle out in turn (one more fit per slip angle)")
+    p.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
+                   help="a progress bar and a line per start on stderr (default: when stderr is a terminal)")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -50,7 +54,8 @@ def run(args: argparse.Namespace) -> int:
                            starts=args.starts)
     names = [n.strip() for n in args.fit.split(",") if n.strip()]
     out = calibrate_file(args.trials, wheel(args.wheel), soil_from_argument(args.soil), names, args.out,
-                         settings=settings, cross_validation=args.cross_validate, name=args.name)
+                         settings=settings, cross_validation=args.cross_validate, name=args.name,
+                         progress=args.progress)
     print(out["report"], end="")
     print(f"wrote {', '.join(str(p) for p in out['paths'].values())}")
     return 0
