@@ -56,6 +56,9 @@ def one_line(text: str) -> str:
 
 class _Parser(argparse.ArgumentParser):
     def __init__(self, *args, **kwargs):
+        # No abbreviated options: `wheel --slip-angle 0.52` (radians, as in the Python API) would
+        # otherwise be taken for --slip-angle-deg and run silently at 0.52 deg.
+        kwargs.setdefault("allow_abbrev", False)
         super().__init__(*args, **kwargs)
         self._negative_number_matcher = _NEGATIVE_NUMBER  # no option of ours looks like a number
 

@@ -53,6 +53,15 @@ def test_negative_numbers_in_any_notation_are_values(capsys, flag, value):
     assert json.loads(capsys.readouterr().out) == spaced
 
 
+@pytest.mark.parametrize("argv", [["wheel", "--load", "10", "--slip", "0.5", "--slip-angle-deg", "30", "--slip-angle", "0.52"],
+                                  ["profile", "--sinkage", "0.015", "--slip", "0.5", "--slip-angle-deg", "30", "--slip-angle", "0.52"],
+                                  ["wheel", "--load", "10", "--slip", "0.5", "--slip-angle-deg", "30", "--mod", "reference"]])
+def test_an_abbreviated_option_is_refused_not_taken_for_another(capsys, argv):
+    # `--slip-angle 0.52` (radians, as the Python API takes) once ran silently at 0.52 deg
+    line = one_line_error(capsys, argv)
+    assert "unrecognized arguments" in line and argv[-2] in line
+
+
 @pytest.mark.parametrize("value", ["-inf", "-Infinity", "-nan", "-1e400"])
 def test_negative_non_finite_values_reach_the_range_check(capsys, value):
     line = one_line_error(capsys, ["wheel", "--slip", "0.5", "--load", value])
