@@ -258,6 +258,12 @@ class FitResult:
     objective: float  # exact reference model, same weights
     starts: list[dict] = field(default_factory=list)
     prediction: dict = field(default_factory=dict)
+    base_objective: float = math.nan  # the base soil's, the same way
+
+    @property
+    def improved(self) -> bool:
+        """True unless the fitted soil scores worse than the base soil on the exact model."""
+        return not self.objective > self.base_objective
 
 
 def _check_names(base: Soil, names) -> tuple[str, ...]:
@@ -406,7 +412,11 @@ def fit(trials: Trials, wheel: Wheel, base: Soil, names, *, settings: FitSetting
         if on_step is not None:
             on_step(f"start {k + 1}/{len(starts)}: {rec['status']}, exact objective {j:.6g}", 1)
     assert best is not None
-    return FitResult(soil=best[1], names=names, objective=best[0], starts=records, prediction=best[2])
+    # the NLP is solved on the smooth closed form with the sinkages free: its optimum can score worse
+    # on the exact reference model than the soil it started from, which is then said, not hidden
+    base_objective, _ = objective_exact(base, wheel, trials, settings)
+    return FitResult(soil=best[1], names=names, objective=best[0], starts=records, prediction=best[2],
+                     base_objective=base_objective)
 
 
 # -- cross-validation, report, plots --------------------------------------------------------------
@@ -466,6 +476,13 @@ def not_carried_lines(trials: Trials, pred: dict) -> list[str]:
     return out
 
 
+def not_improved_text(result: FitResult) -> str:
+    """One line: the fitted soil scores worse than the base soil on the exact model, and what to try."""
+    return (f"on the exact reference model the fitted soil scores {result.objective:.6g} against the base "
+            f"soil's {result.base_objective:.6g} (the same weights): the optimum IPOPT found on the smooth "
+            "closed form is not better on the exact model; try more --starts or other --fit parameters")
+
+
 def report_text(trials: Trials, wheel: Wheel, base: Soil, result: FitResult, settings: FitSettings,
                 cv_rows: list[dict] | None = None) -> str:
     """The calibration report (markdown): parameters, RMS before/after, not-carried trials, starts, CV."""
@@ -479,6 +496,8 @@ def report_text(trials: Trials, wheel: Wheel, base: Soil, result: FitResult, set
              f"{len(result.starts)} starts, best start chosen and everything below evaluated on the exact "
              "reference model from the measured load.", "",
              "| parameter | base | fitted | range |", "|---|---:|---:|---|"]
+    if not result.improved:
+        lines[-2:-2] = [f"**Not an improvement: {not_improved_text(result)}**", ""]
     for n in result.names:
         r = FIT_RANGES[n]
         lines.append(f"| {n} | {_fmt_value(n, getattr(base, n))} | {_fmt_value(n, getattr(result.soil, n))} "

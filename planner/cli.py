@@ -25,7 +25,8 @@ from planner.interrupts import Interrupted, handle_interrupts, pending as pendin
 #: Exit status -> meaning (README, "contract").
 EXIT_STATUSES = {
     0: "done (solve: the schedule is verified on the exact models and reaches its target)",
-    1: "done, not a success: infeasible, not converged, not verified or target not reached (files written)",
+    1: "done, not a success: infeasible, not converged, not verified, target not reached, or a calibration "
+       "worse than its base soil on the exact model (files written)",
     2: "bad input: one line naming the field and the allowed range; nothing written",
     130: "stopped by SIGINT (Ctrl-C); no partial output mistakable for a complete one",
     141: "the output pipe was closed (e.g. `| head`)",

@@ -196,3 +196,21 @@ def test_cli_calibrate_progress_is_a_line_per_start_and_per_left_out_angle_on_st
     assert "start 1/2" not in captured.out  # the report on stdout is unchanged
     assert main(args + ["--no-progress"]) == 0
     assert capsys.readouterr().err == ""
+
+
+def test_a_fit_worse_than_its_base_soil_on_the_exact_model_says_so_and_exits_1(tmp_path, capsys):
+    # Two parameters from the authors' calibration: IPOPT's optimum on the smooth closed form (sinkages
+    # free) scores worse on the exact reference model than the base soil it started from (75232 against
+    # 67141 when this was written); the files are written, the report and stderr say so, exit 1.
+    out = tmp_path / "s.yaml"
+    code = main(["calibrate", str(ROOT / "data" / "wheel_testbed_trials.csv"), "--wheel", "k10-testbed",
+                 "--soil", "testbed-sand", "--fit", "k_phi,shear_modulus_x", "--out", str(out), "--starts", "1"])
+    captured = capsys.readouterr()
+    report = (tmp_path / "s_report.md").read_text()
+    fitted, base = (float(v) for v in report.split("fitted soil scores ")[1].split(" (the same")[0]
+                    .split(" against the base soil's "))
+    assert code == 1 and fitted > base
+    assert "**Not an improvement:" in report.split("| parameter |")[0]
+    err = captured.err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("trenchplan calibrate: not an improvement: ")
+    assert out.is_file()

@@ -6,12 +6,14 @@ fitted soil (usable as ``soil: {file: soil.yaml}`` in a spec and as
 ``--soil soil.yaml``), ``<stem>_report.md`` and two PNGs beside it; prints the
 report. ``--progress`` (default when stderr is a terminal): a progress bar over
 the fits and a line per start and per left-out slip angle on stderr. Exit
-status 0, or 2 for bad input.
+status 0; 1 if the fitted soil scores worse than the base soil on the exact model
+(the files are written and the report says so first); 2 for bad input.
 """
 
 from __future__ import annotations
 
 import argparse
+import sys
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -58,4 +60,9 @@ def run(args: argparse.Namespace) -> int:
                          progress=args.progress)
     print(out["report"], end="")
     print(f"wrote {', '.join(str(p) for p in out['paths'].values())}")
+    if not out["result"].improved:
+        from planner.calibrate import not_improved_text
+
+        print(f"trenchplan calibrate: not an improvement: {not_improved_text(out['result'])}", file=sys.stderr)
+        return 1
     return 0
