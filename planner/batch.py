@@ -658,6 +658,31 @@ def dask_available() -> bool:
     return True
 
 
+def check_scheduler(scheduler: str, timeout: float = 10.0) -> None:
+    """One-line :class:`BatchError` unless ``scheduler`` is a Dask address whose host accepts a connection.
+
+    Checked before a run writes anything: the address must parse (``tcp://host:port``;
+    a bare host has no port) and a TCP connection to it must open within ``timeout``
+    seconds. Only the socket is tried; the Dask handshake is the client's (:func:`dask_client`).
+    """
+    import socket
+
+    from distributed.comm import get_address_host_port, parse_address
+
+    try:
+        protocol, _ = parse_address(scheduler)
+        host, port = get_address_host_port(scheduler)
+    except (ValueError, TypeError) as exc:
+        raise BatchError(f"trenchplan batch: --scheduler {scheduler}: not a scheduler address "
+                         f"tcp://HOST:PORT ({_one_line(exc)})") from None
+    if protocol not in ("tcp", "tls"):
+        return  # inproc:// and other transports: left to the client
+    try:
+        socket.create_connection((host, port), timeout=timeout).close()
+    except OSError as exc:
+        raise BatchError(f"trenchplan batch: --scheduler {scheduler}: cannot connect ({_one_line(exc)})") from None
+
+
 @contextlib.contextmanager
 def dask_client(scheduler: str | None = None, *, workers: int = 2):
     """A ``distributed.Client`` on ``scheduler``, or on a loopback ``LocalCluster`` of ``workers`` processes.
@@ -878,6 +903,8 @@ def run_batch(inputs: Iterable[str | Path], out_dir: str | Path, *, workers: int
     if (scheduler is not None or dask_local) and not dask_available():
         raise BatchError("trenchplan batch: --scheduler / --dask-local need dask[distributed]: "
                          "pip install 'trenchplan[dask]'")
+    if scheduler is not None:
+        check_scheduler(scheduler)  # before anything is written (the sweep points' spec.yaml)
     out = check_output_dir(out_dir)
     jobs = collect(inputs, out)
     if not jobs:

@@ -497,3 +497,23 @@ def test_a_worker_of_the_run_s_own_cluster_finishing_as_its_timeout_is_recorded(
     assert [r["status"] for r in records] == ["timeout"]
     assert json.loads((out / "base" / RECORD).read_text())["status"] == "timeout"
     assert _listing(out / "base") == [RECORD] and _leftovers(out) == []
+
+
+@pytest.mark.parametrize("scheduler, msg", [("localhost", "not a scheduler address tcp://HOST:PORT"),
+                                            ("tcp://127.0.0.1:9", "cannot connect")])
+def test_a_bad_or_unreachable_scheduler_is_refused_before_anything_is_written(tmp_path, scheduler, msg):
+    # a sweep writes each point's spec.yaml into DIR/<name>/: none may be written for a run that cannot start
+    pytest.importorskip("distributed")
+    import socket
+
+    with socket.socket() as s:  # a port with nothing listening: connection refused at once
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    scheduler = scheduler.replace(":9", f":{port}")
+    _write(tmp_path, "base.yaml", BASE)
+    sweep = _write(tmp_path, "tiny.yaml", SWEEP)
+    out = tmp_path / "out"
+    with pytest.raises(BatchError, match=msg) as err:
+        run_batch([sweep], out, scheduler=scheduler, progress=False)
+    assert "\n" not in str(err.value) and scheduler in str(err.value)
+    assert not out.exists()
