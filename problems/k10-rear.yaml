@@ -7,14 +7,14 @@
 # rear wheel onto its front wheel, solved with the sinkages. Measured (every station alike):
 #   rear  digs: s_t 0.693, beta_t 0 deg,    s_d 0.317; M -0.642 N m (nose-up) -> trenching wheel 12.14 N
 #               (+2.14), sinkage 15.3 mm, depth 10.04 mm, RMS profile error 0.95 mm, net traction 2.00 N
-#   front digs: s_t 0.315, beta_t -1.2 deg, s_d 0.416; M -0.522 N m (nose-up) -> trenching wheel 8.26 N
-#               (-1.74), sinkage 11.8 mm, depth 9.77 mm, RMS profile error 0.66 mm, net traction 2.05 N
-#   static loads (loads: static): both the same, s_t 0.581, s_d 0.631, 13.4 mm, depth 9.84 mm, RMS
-#               0.69 mm, net traction 4.90 N, M -0.741 N m.
+#   front digs: s_t 0.272, beta_t +1.1 deg, s_d 0.567; M -0.567 N m (nose-up) -> trenching wheel 8.11 N
+#               (-1.89), sinkage 11.6 mm, depth 9.76 mm, RMS profile error 0.66 mm, net traction 3.26 N
+#   static loads (loads: static): both the same, s_t 0.581, s_d 0.348, 13.4 mm, depth 9.84 mm, RMS
+#               0.69 mm, net traction 2.17 N, M -0.612 N m.
 # With traction held the moment is nose-UP here, so the free pivot presses the REAR trenching wheel
 # deeper and lifts the front one: the opposite of the paper's entrapment argument, which needs a
-# nose-down moment (the rover losing traction, e.g. on the icra2019 soil). The margin binds in both
-# runs: the planner lowers s_d to pull less, which pitches the trenching rocker less nose-up.
+# nose-down moment (the rover losing traction, e.g. on the icra2019 soil). The margin binds when the
+# rear wheel digs: the planner lowers s_d to pull less, which pitches the trenching rocker less nose-up.
 name: k10-rear
 soil: toyoura
 rover: k10-mini

@@ -3,7 +3,7 @@
 # spoil into the footprint (the schedule optimiser turns the wheel toward it), until the surface is
 # within 5.5 mm RMS of the target. The trench model's piles are ridges about 20 mm high (each pass moves
 # a fixed ~7 cm^2 of cross-section at the sinkage its load gives), so the tolerance is a few mm; one
-# pass from each side reaches it (measured: 5.8 then 5.1 mm; more passes would undermine the ramp).
+# pass from each side reaches it (measured: 5.5 then 5.3 mm; more passes would undermine the ramp).
 name: ramp
 task: ramp
 soil: toyoura
