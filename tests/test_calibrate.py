@@ -214,3 +214,23 @@ def test_a_fit_worse_than_its_base_soil_on_the_exact_model_says_so_and_exits_1(t
     err = captured.err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("trenchplan calibrate: not an improvement: ")
     assert out.is_file()
+
+
+def test_the_slip_angle_figure_script_draws_the_model_between_the_measured_angles(tmp_path):
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("plot_sa", ROOT / "scripts" / "plot_testbed_slip_angle.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    assert mod.main(["--out", str(tmp_path)]) == 0
+    assert (tmp_path / "wheel_testbed_slip_angle.png").stat().st_size > 10_000
+    trials = load_trials(ROOT / "data" / "wheel_testbed_trials.csv")
+    curves = mod.model_curves(trials)
+    for slip, c in curves.items():
+        near = np.abs(trials.slip_ratio - slip) < 0.02
+        for a in (0.0, 30.0, 60.0, 90.0):  # the line's load is the trials' mean load at each measured angle
+            i = int(np.flatnonzero(mod.BETAS_DEG == a)[0])
+            assert c["load"][i] == pytest.approx(trials.load[near & (trials.slip_angle_deg == a)].mean())
+        assert abs(c["Fy"][0]) < 1e-6 and np.all(c["carried"])  # no lateral force at 0 deg; every state carried
+    # the locked wheel resists sideways more than the rolling one at every slip angle between
+    assert np.all(curves[-1.0]["Fy"][5:86] > curves[0.0]["Fy"][5:86])
