@@ -48,6 +48,11 @@ Backends
   before it makes attempts of its own (:func:`clear_stale_attempts`); the run's
   own LocalCluster, once closed, has what its ended workers left removed at once.
 
+One run at a time uses ``DIR``: the run holds ``DIR/.batch.lock`` (host and pid)
+from its first solve to its summary, and a second run over the same ``DIR`` is
+refused with one line naming the holder (a lock of a run of this host that is no
+longer alive is taken over; :func:`run_lock`).
+
 Failures: a spec that does not validate, a solver exception, a dead worker or a
 timeout is recorded (status ``error`` / ``timeout`` with the one-line reason)
 and the others go on. A rerun skips problems whose ``batch.json`` says they
@@ -102,6 +107,8 @@ RUN_ID = re.compile(r"[0-9a-f]{8}")
 #: Where an earlier answer of a problem solved again goes: DIR/<name>/previous/ (:func:`set_aside`).
 PREVIOUS = "previous"
 SUMMARY_CSV = "summary.csv"
+#: Held in DIR by the run using it (:func:`run_lock`): host and pid.
+LOCK_FILE = ".batch.lock"
 #: Built solvers kept per worker thread (least recently used dropped first).
 MAX_CACHED_SOLVERS = 32
 #: Most worker processes (or LocalCluster workers) a batch starts: far above the cores of any one machine,
@@ -658,6 +665,59 @@ def dask_available() -> bool:
     return True
 
 
+@contextlib.contextmanager
+def run_lock(out: Path):
+    """Hold ``DIR/.batch.lock`` (host and pid of this run) while the run uses ``DIR``.
+
+    Two runs over one ``DIR`` would withdraw each other's attempts
+    (:func:`clear_stale_attempts`) and write the same records, so a second run is
+    refused with one line naming the holder. A lock left by a run of this host
+    that is no longer alive is taken over; one from another host (a shared file
+    system) is not judged: the line says to remove it if that run is gone.
+    """
+    import socket
+
+    out.mkdir(parents=True, exist_ok=True)
+    path = out / LOCK_FILE
+    me = f"{socket.gethostname()} {os.getpid()}"
+    for _ in range(3):
+        try:
+            fd = os.open(path, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644)
+        except FileExistsError:
+            try:
+                holder = path.read_text().strip()
+            except FileNotFoundError:
+                continue  # released meanwhile
+            host, _, pid = holder.partition(" ")
+            if host == socket.gethostname() and pid.isdigit() and not _alive(int(pid)):
+                path.unlink(missing_ok=True)  # its run is gone
+                continue
+            raise BatchError(f"trenchplan batch: --out {out}: another batch run (host {host}, pid {pid}) is "
+                             f"using it; wait for it to end, or remove {path} if that run is gone") from None
+        with os.fdopen(fd, "w") as f:
+            f.write(me + "\n")
+        break
+    else:
+        raise BatchError(f"trenchplan batch: --out {out}: could not take {path}")
+    try:
+        yield
+    finally:
+        with contextlib.suppress(OSError):
+            if path.read_text().strip() == me:
+                path.unlink()
+
+
+def _alive(pid: int) -> bool:
+    """True if a process ``pid`` exists on this host (signal 0)."""
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
 def check_scheduler(scheduler: str, timeout: float = 10.0) -> None:
     """One-line :class:`BatchError` unless ``scheduler`` is a Dask address whose host accepts a connection.
 
@@ -909,6 +969,15 @@ def run_batch(inputs: Iterable[str | Path], out_dir: str | Path, *, workers: int
     jobs = collect(inputs, out)
     if not jobs:
         raise BatchError("trenchplan batch: no spec to solve")
+    with run_lock(out):
+        return _run_jobs(jobs, out, workers=workers, scheduler=scheduler, dask_local=dask_local, timeout=timeout,
+                         force=force, plots=plots, warm_start=warm_start, progress=progress,
+                         summary_plots=summary_plots, max_tasks=max_tasks)
+
+
+def _run_jobs(jobs: list[Job], out: Path, *, workers, scheduler, dask_local, timeout, force, plots, warm_start,
+              progress, summary_plots, max_tasks) -> BatchReport:
+    """:func:`run_batch` once its inputs are checked and ``out`` is this run's (:func:`run_lock`)."""
     records: dict[str, dict] = {}
     todo: list[Job] = []
     for job in jobs:

@@ -517,3 +517,27 @@ def test_a_bad_or_unreachable_scheduler_is_refused_before_anything_is_written(tm
         run_batch([sweep], out, scheduler=scheduler, progress=False)
     assert "\n" not in str(err.value) and scheduler in str(err.value)
     assert not out.exists()
+
+
+def test_a_second_run_over_the_same_folder_is_refused_and_a_dead_run_s_lock_taken_over(tmp_path):
+    # two runs over one DIR would withdraw each other's attempts and write the same records
+    import socket
+
+    from planner.batch import LOCK_FILE
+
+    _write(tmp_path, "base.yaml", BASE)
+    sweep = _write(tmp_path, "tiny.yaml", SWEEP)
+    out = tmp_path / "out"
+    out.mkdir()
+    lock = out / LOCK_FILE
+    lock.write_text(f"{socket.gethostname()} {os.getpid()}\n")  # a live run: this process
+    with pytest.raises(BatchError, match="another batch run .* is using it") as err:
+        run_batch([sweep], out, workers=1, progress=False, summary_plots=False)
+    assert "\n" not in str(err.value) and lock.read_text().split()[1] == str(os.getpid())
+    assert not (out / "summary.csv").exists()
+    dead = subprocess.Popen([sys.executable, "-c", "pass"])
+    dead.wait()
+    lock.write_text(f"{socket.gethostname()} {dead.pid}\n")  # a run that is gone
+    report = run_batch([sweep], out, workers=1, progress=False, summary_plots=False)
+    assert [r["status"] for r in report.records] == ["success"] * 4
+    assert not lock.exists()  # released at the end
