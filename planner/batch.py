@@ -714,7 +714,7 @@ def _alive(pid: int) -> bool:
     except ProcessLookupError:
         return False
     except PermissionError:
-        return True
+        pass  # it exists, owned by someone else
     return True
 
 
@@ -970,59 +970,51 @@ def run_batch(inputs: Iterable[str | Path], out_dir: str | Path, *, workers: int
     if not jobs:
         raise BatchError("trenchplan batch: no spec to solve")
     with run_lock(out):
-        return _run_jobs(jobs, out, workers=workers, scheduler=scheduler, dask_local=dask_local, timeout=timeout,
-                         force=force, plots=plots, warm_start=warm_start, progress=progress,
-                         summary_plots=summary_plots, max_tasks=max_tasks)
+        records: dict[str, dict] = {}
+        todo: list[Job] = []
+        for job in jobs:
+            rec = None if force else read_record(job)
+            if rec is not None:
+                records[job.name] = rec
+            else:
+                todo.append(job)
+        skipped = len(records)
+        clear_stale_attempts(jobs)
+        n_workers = min(workers or os.cpu_count() or 1, max(len(todo), 1))  # no idle workers
+        show = sys.stderr.isatty() if progress is None else progress
+        from tqdm import tqdm
 
+        bar = tqdm(total=len(jobs), initial=skipped, disable=not show, unit="problem", file=sys.stderr,
+                   dynamic_ncols=True)
 
-def _run_jobs(jobs: list[Job], out: Path, *, workers, scheduler, dask_local, timeout, force, plots, warm_start,
-              progress, summary_plots, max_tasks) -> BatchReport:
-    """:func:`run_batch` once its inputs are checked and ``out`` is this run's (:func:`run_lock`)."""
-    records: dict[str, dict] = {}
-    todo: list[Job] = []
-    for job in jobs:
-        rec = None if force else read_record(job)
-        if rec is not None:
-            records[job.name] = rec
-        else:
-            todo.append(job)
-    skipped = len(records)
-    clear_stale_attempts(jobs)
-    n_workers = min(workers or os.cpu_count() or 1, max(len(todo), 1))  # no idle workers
-    show = sys.stderr.isatty() if progress is None else progress
-    from tqdm import tqdm
+        def done(rec: dict) -> None:
+            records[rec["name"]] = rec
+            bar.update(1)
+            if show and rec["status"] != "success":
+                bar.write(f"{rec['name']}: {rec['status']} -- {rec['message']}", file=sys.stderr)
 
-    bar = tqdm(total=len(jobs), initial=skipped, disable=not show, unit="problem", file=sys.stderr,
-               dynamic_ncols=True)
-
-    def done(rec: dict) -> None:
-        records[rec["name"]] = rec
-        bar.update(1)
-        if show and rec["status"] != "success":
-            bar.write(f"{rec['name']}: {rec['status']} -- {rec['message']}", file=sys.stderr)
-
-    interrupted = False
-    try:
-        if todo and (scheduler is not None or dask_local):
-            owned = False
-            try:
-                with dask_client(scheduler, workers=n_workers) as (client, owned):
-                    run_dask(todo, done, client, owned=owned, timeout=timeout, plots=plots, warm_start=warm_start)
-            finally:
-                if owned:  # its workers are closed: the staging folders of those ended on a timeout go too
-                    clear_stale_attempts(todo)
-        elif todo:
-            run_local(todo, done, workers=n_workers, timeout=timeout, plots=plots, warm_start=warm_start,
-                      max_tasks=max_tasks)
-    except (KeyboardInterrupt, Interrupted):
-        interrupted = True
-        raise
-    finally:
-        bar.close()
-        ordered = [records[j.name] for j in jobs if j.name in records]
-        paths = write_summary(ordered, out, plots=summary_plots)
-        report = BatchReport(ordered, skipped, paths, interrupted)
-    return report
+        interrupted = False
+        try:
+            if todo and (scheduler is not None or dask_local):
+                owned = False
+                try:
+                    with dask_client(scheduler, workers=n_workers) as (client, owned):
+                        run_dask(todo, done, client, owned=owned, timeout=timeout, plots=plots, warm_start=warm_start)
+                finally:
+                    if owned:  # its workers are closed: the staging folders of those ended on a timeout go too
+                        clear_stale_attempts(todo)
+            elif todo:
+                run_local(todo, done, workers=n_workers, timeout=timeout, plots=plots, warm_start=warm_start,
+                          max_tasks=max_tasks)
+        except (KeyboardInterrupt, Interrupted):
+            interrupted = True
+            raise
+        finally:
+            bar.close()
+            ordered = [records[j.name] for j in jobs if j.name in records]
+            paths = write_summary(ordered, out, plots=summary_plots)
+            report = BatchReport(ordered, skipped, paths, interrupted)
+        return report
 
 
 def summary_csv(records: list[dict]) -> str:

@@ -259,6 +259,7 @@ class FitResult:
     starts: list[dict] = field(default_factory=list)
     prediction: dict = field(default_factory=dict)
     base_objective: float = math.nan  # the base soil's, the same way
+    base_prediction: dict = field(default_factory=dict)  # the base soil's prediction (:func:`predict`)
 
     @property
     def improved(self) -> bool:
@@ -414,9 +415,9 @@ def fit(trials: Trials, wheel: Wheel, base: Soil, names, *, settings: FitSetting
     assert best is not None
     # the NLP is solved on the smooth closed form with the sinkages free: its optimum can score worse
     # on the exact reference model than the soil it started from, which is then said, not hidden
-    base_objective, _ = objective_exact(base, wheel, trials, settings)
+    base_objective, base_prediction = objective_exact(base, wheel, trials, settings)
     return FitResult(soil=best[1], names=names, objective=best[0], starts=records, prediction=best[2],
-                     base_objective=base_objective)
+                     base_objective=base_objective, base_prediction=base_prediction)
 
 
 # -- cross-validation, report, plots --------------------------------------------------------------
@@ -486,7 +487,7 @@ def not_improved_text(result: FitResult) -> str:
 def report_text(trials: Trials, wheel: Wheel, base: Soil, result: FitResult, settings: FitSettings,
                 cv_rows: list[dict] | None = None) -> str:
     """The calibration report (markdown): parameters, RMS before/after, not-carried trials, starts, CV."""
-    before = predict(base, wheel, trials)
+    before = result.base_prediction or predict(base, wheel, trials)
     after = result.prediction
     lines = [f"# Calibration of soil '{result.soil.name}' against {trials.source}", "",
              f"Wheel {wheel.name} (r {wheel.radius * 1e3:g} mm, b {wheel.width * 1e3:g} mm, h_g "
@@ -630,7 +631,7 @@ def calibrate_file(trials_path: str, wheel: Wheel, base: Soil, names, out: str, 
     paths = {"report": atomic_write_text(places["report"], report)}
     import matplotlib.pyplot as plt
 
-    fig = plot_parity(trials, predict(base, wheel, trials), result.prediction, (base.name, name))
+    fig = plot_parity(trials, result.base_prediction, result.prediction, (base.name, name))
     paths["parity"] = atomic_savefig(fig, places["parity"])
     plt.close(fig)
     fig = plot_force_slip(trials, wheel, {base.name: base, name: result.soil})
