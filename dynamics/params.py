@@ -75,6 +75,15 @@ class Soil:
         displacement (docs/wheel.md, "Shear on the resultant displacement";
         :func:`dynamics.stress.resultant_fractions`). False (Ishigami's
         independent directions) for the published presets.
+    grouser_thrust_fraction : float
+        chi, with ``shear_resultant``: the fraction of the shear along the
+        heading that the grousers carry on the heading displacement alone
+        (Janosi-Hanamoto on j_x, as Ishigami 2007), the rest, 1 - chi, on the
+        resultant curve; the lateral shear stays on the resultant [-]
+        (docs/wheel.md, "Grouser thrust along the heading";
+        :func:`dynamics.stress.shear_stresses`). 0 unless a preset sets it;
+        without ``shear_resultant`` the heading shear is on j_x alone anyway
+        and it is not used.
     sideways_contact : bool
         Contact and bulldozing of a wheel whose travel turns sideways
         (docs/wheel.md, "Sideways contact"): the rear of the rim and of the
@@ -105,6 +114,7 @@ class Soil:
     exponent_braking: float = 0.0
     exponent_lateral: float = 0.0
     modulus_lateral: float = 0.0
+    grouser_thrust_fraction: float = 0.0
     side_crossing: bool = False
     shear_resultant: bool = False
     sideways_contact: bool = False
@@ -130,6 +140,7 @@ class Soil:
         check_range(f"{p}.exponent_braking", self.exponent_braking, -1, 1.5)
         check_range(f"{p}.exponent_lateral", self.exponent_lateral, -1, 1.5)
         check_range(f"{p}.modulus_lateral", self.modulus_lateral, 0, 10)
+        check_range(f"{p}.grouser_thrust_fraction", self.grouser_thrust_fraction, 0, 1)
         check_range(f"{p}.largest sinkage exponent n0 + max(n1, n2) + n3", self.largest_exponent,
                     0.2, MAX_EXPONENT)
 

@@ -44,14 +44,14 @@ Soils
     Fitted by ``trenchplan calibrate`` to the 108 trials of
     ``data/wheel_testbed_trials.csv`` (k10-testbed wheel, base testbed-sand,
     sideways contact, crossing-time limit and shear on the resultant
-    displacement on; 9 parameters, 4 starts, all reaching the same optimum):
-    k 10755 kN/m^(n+2), K_x 33.2 mm, K_y 33.8 mm, c1 0.298, c2 -0.148,
-    lambda 0.530, n1 0.224, n2 0.827 (braking along the heading), lateral
-    softening a 3.36. The soil's strength and density
-    (phi 29 deg, c 1 kPa, 1330 kg/m^3) and n0 1.46 are the authors'
-    calibration, not fitted, so the bulldozing terms (frontal and side face)
-    carry no fitted parameter. The command, the fit report and the
-    cross-validation are in README.md ("Wheel model against the testbed
+    displacement on; 10 parameters, 4 starts, all reaching the same optimum):
+    k 11884 kN/m^(n+2), K_x 40.9 mm, K_y 29.0 mm, c1 0.298, c2 -0.241,
+    lambda 0.427, n1 0.241, n2 0.732 (braking along the heading), lateral
+    softening a 3.43, grouser thrust along the heading chi 0.680. The soil's
+    strength and density (phi 29 deg, c 1 kPa, 1330 kg/m^3) and n0 1.46 are
+    the authors' calibration, not fitted, so the bulldozing terms (frontal
+    and side face) carry no fitted parameter. The command, the fit report and
+    the cross-validation are in README.md ("Wheel model against the testbed
     trials").
 
 Wheels
@@ -118,14 +118,14 @@ SOILS: dict[str, Soil] = {
         "data/wheel_testbed_trials.csv (robomechanics/3d-terramechanics)",
     ),
     "testbed-calibrated": Soil.from_table(
-        phi_deg=29.0, c_kpa=1.0, n=1.46, k_c_table=0.0, k_phi_table=10755.0, K=0.033178, K_y=0.033799,
-        density=1330.0, c1=0.29779, c2=-0.14839, rebound_ratio=0.53017, exponent_driving=0.22386,
-        exponent_braking=0.82677, modulus_lateral=3.3608, sideways_contact=True, side_crossing=True,
-        shear_resultant=True,
+        phi_deg=29.0, c_kpa=1.0, n=1.46, k_c_table=0.0, k_phi_table=11884.0, K=0.040946, K_y=0.029042,
+        density=1330.0, c1=0.29789, c2=-0.24085, rebound_ratio=0.42659, exponent_driving=0.24148,
+        exponent_braking=0.73228, modulus_lateral=3.4340, grouser_thrust_fraction=0.67979, sideways_contact=True,
+        side_crossing=True, shear_resultant=True,
         name="testbed-calibrated",
         source="trenchplan calibrate data/wheel_testbed_trials.csv --wheel k10-testbed --soil testbed-sand "
         "--fit k_phi,shear_modulus_x,shear_modulus_y,c1,c2,rebound_ratio,exponent_driving,exponent_braking,"
-        "modulus_lateral (rounded; phi, c, n0 and density are the authors' calibration; README)",
+        "modulus_lateral,grouser_thrust_fraction (rounded; phi, c, n0 and density are the authors' calibration; README)",
     ),
 }
 

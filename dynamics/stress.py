@@ -32,7 +32,9 @@ Conventions (decided for the package, stated once here)
   (:meth:`Ops.odd`), C-infinity at j = 0 (the exact form is only C1 there)
   and within w / (2 K) relative of the exact form everywhere.
 * With ``soil.shear_resultant`` the two directions share one curve on the
-  resultant of the scaled displacements (:func:`resultant_fractions`).
+  resultant of the scaled displacements (:func:`resultant_fractions`); with
+  ``soil.grouser_thrust_fraction`` chi > 0 as well, a fraction chi of the
+  shear along the heading is mobilised on j_x alone (the grousers' thrust).
 """
 
 from __future__ import annotations
@@ -273,18 +275,33 @@ def resultant_fractions(soil: Soil, c: Contact, theta, jx, jy, ops: Ops):
     return fx, fy
 
 
+def heading_fraction(soil: Soil, c: Contact, theta, jx, ops: Ops):
+    """f_x [-] on j_x alone: Janosi-Hanamoto, the mean across the width with the crossing-time limit."""
+    if c.crossing_length == 0:
+        return mobilised_fraction(jx, soil.shear_modulus_x, ops)
+    return heading_mobilisation(c, theta, soil.shear_modulus_x, ops)
+
+
 def shear_stresses(soil: Soil, c: Contact, theta, sigma, ops: Ops):
-    """(tau_x, tau_y) [Pa] at theta for the normal stress sigma there (Mohr-Coulomb limit)."""
+    """(tau_x, tau_y) [Pa] at theta for the normal stress sigma there (Mohr-Coulomb limit).
+
+    Fractions of the limit c + sigma tan(phi): each direction on its own curve
+    (Ishigami 2007), or with ``shear_resultant`` on the resultant curve
+    (:func:`resultant_fractions`). With ``grouser_thrust_fraction`` chi as
+    well, the heading fraction is chi f_x(j_x) + (1 - chi) f_x(resultant)
+    (docs/wheel.md, "Grouser thrust along the heading"): the grousers, plates
+    across the rim, push the soil along the heading by passive resistance,
+    mobilised by the heading displacement whatever the soil does sideways,
+    while across the heading they slide edgewise and only the friction on the
+    resultant acts. |f_x|, |f_y| <= 1; |f| <= sqrt(2 / (2 - chi)).
+    """
     jx, jy = shear_displacement(c, theta)
     limit = soil.cohesion + sigma * ca.tan(soil.friction_angle)
-    if soil.shear_resultant:
-        fx, fy = resultant_fractions(soil, c, theta, jx, jy, ops)
-        return limit * fx, limit * fy
-    if c.crossing_length == 0:
-        fx = mobilised_fraction(jx, soil.shear_modulus_x, ops)
-    else:
-        fx = heading_mobilisation(c, theta, soil.shear_modulus_x, ops)
-    return (
-        limit * fx,
-        limit * mobilised_fraction(jy, soil.shear_modulus_y, ops),
-    )
+    if not soil.shear_resultant:
+        return limit * heading_fraction(soil, c, theta, jx, ops), \
+            limit * mobilised_fraction(jy, soil.shear_modulus_y, ops)
+    fx, fy = resultant_fractions(soil, c, theta, jx, jy, ops)
+    chi = soil.grouser_thrust_fraction
+    if not (isinstance(chi, (int, float)) and chi == 0):  # a casadi symbol while it is fitted
+        fx = (1 - chi) * fx + chi * heading_fraction(soil, c, theta, jx, ops)
+    return limit * fx, limit * fy

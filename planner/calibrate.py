@@ -88,6 +88,7 @@ FIT_RANGES: dict[str, FitRange] = {
     "exponent_braking": FitRange(0.0, 1.2),
     "exponent_lateral": FitRange(0.0, 1.2),
     "modulus_lateral": FitRange(0.0, 8.0),
+    "grouser_thrust_fraction": FitRange(0.0, 1.0),
 }
 
 

@@ -131,6 +131,7 @@ class SoilSpec(_Model):
     exponent_braking: Real | None = None
     exponent_lateral: Real | None = None
     modulus_lateral: Real | None = None
+    grouser_thrust_fraction: Real | None = None
     sideways_contact: Annotated[bool, Strict()] | None = None
     side_crossing: Annotated[bool, Strict()] | None = None
     shear_resultant: Annotated[bool, Strict()] | None = None

@@ -131,9 +131,10 @@ def test_smooth_matches_exact_away_from_branch_points(model):
     for name, s_ in SOILS.items():
         ex = evaluate_wheel(s_, WHEEL, slip_ratio=s, slip_angle=b, sinkage=z, model=model)
         sm = evaluate_wheel(s_, WHEEL, slip_ratio=s, slip_angle=b, sinkage=z, model=model, ops=SMOOTH)
-        # the testbed soils' steep exponents (n up to 2.8) make Fx at 80 deg a small difference of large
-        # terms (-0.09 N), where the smooth floors shift it by 0.015 N
-        atol = 0.02 if s_.exponent_varies else 0.01
+        # the testbed soils' steep exponents (n up to 2.8) make Fx a small difference of large terms (-0.09 N
+        # at 80 deg; +0.30 / +0.48 N for testbed-calibrated at s = 0.3, 10 deg, 25 mm before / after the grouser
+        # thrust), where the smooth blends shift it by 0.015-0.025 N (falling as 1 / sharpness: 2.5e-4 N at 10)
+        atol = 0.03 if s_.exponent_varies else 0.01
         for k in WHEEL_OUTPUTS:
             np.testing.assert_allclose(sm[k], ex[k], rtol=0.01, atol=atol, err_msg=f"{name} {k}")
 

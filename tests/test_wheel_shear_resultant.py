@@ -53,8 +53,9 @@ def test_zero_displacement_is_zero_stress():
     assert float(fx) == 0.0 and float(fy) == 0.0
 
 
+@pytest.mark.parametrize("name", ["testbed-sand", "testbed-calibrated"])
 @pytest.mark.parametrize("model", MODELS)
-def test_a_locked_wheels_lateral_force_grows_from_zero_with_slip_angle(model):
+def test_a_locked_wheels_lateral_force_grows_from_zero_with_slip_angle(model, name):
     """A locked wheel slides along its travel: the lateral shear grows with beta instead of jumping in at once.
 
     With independent curves j_y = R sin(beta) (theta_1 - theta) / rho is huge for
@@ -62,8 +63,9 @@ def test_a_locked_wheels_lateral_force_grows_from_zero_with_slip_angle(model):
     """
     beta = np.radians([0.5, 2.0, 5.0, 15.0, 30.0])
     kw = dict(slip_ratio=-1.0, slip_angle=beta, sinkage=0.04, model=model)
-    on = evaluate_wheel(SAND, WHEEL, **kw)["Fy"]
-    off = evaluate_wheel(SAND.replace(shear_resultant=False), WHEEL, **kw)["Fy"]
+    sand = soil(name)  # testbed-calibrated: its grouser thrust acts along the heading only
+    on = evaluate_wheel(sand, WHEEL, **kw)["Fy"]
+    off = evaluate_wheel(sand.replace(shear_resultant=False), WHEEL, **kw)["Fy"]
     assert np.all(np.diff(on) > 0)
     assert on[0] < 0.02 * on[-1] and on[1] < 0.1 * on[-1] and on[2] < 0.2 * on[-1]
     assert off[0] > 0.3 * off[-1]  # what the resultant law removes: 39 % of it at 0.5 deg
