@@ -78,31 +78,33 @@ def test_shipped_cable_burial_is_completed_and_the_cover_holds_on_the_final_map(
         assert name in paths and paths[name].stat().st_size > 0
 
 
-def test_a_backfill_wheel_over_the_laid_cable_is_said_in_its_pass_message(cable):
-    # The backfill passes work beside the cable's corridor, so it is not kept out under their stations;
-    # where a wheel other than the trenching one runs over it (the shipped route's bends), the pass says
-    # so. An independent check: that wheel's contact point, every 5 mm of the pass, comes within its
-    # half-width of the cable's axis.
+def distance_to_route(points: np.ndarray, route: np.ndarray) -> np.ndarray:
+    """Distance [m] of points (P, 2) to the polyline ``route`` (an independent computation)."""
+    seg_a, seg_b = route[:-1], route[1:]
+    d = seg_b - seg_a
+    rel = points[:, None, :] - seg_a[None, :, :]
+    t = np.clip(np.einsum("psk,sk->ps", rel, d) / np.einsum("sk,sk->s", d, d), 0, 1)
+    return np.linalg.norm(rel - t[..., None] * d[None, :, :], axis=2).min(axis=1)
+
+
+def test_no_wheel_of_a_backfill_pass_comes_over_the_laid_cable_on_the_shipped_route(cable):
+    # The shipped route bends left, then right; its spoil goes on the outside of each bend, so each stretch's
+    # backfill line runs on the outside of its bend (on the inside the front-right wheel came within 9 mm of
+    # the cable's axis). Every 5 mm of every backfill pass, leads too, all four wheels' treads (the contact
+    # point +- half the tread width across) stay off the corridor, and the cover holds (the test above).
     _, _, js, _ = cable
     route = np.asarray(js["cable"]["route"])
-    r = rover("k10-mini")
-    said = [p for p in js["passes"] if p["kind"] == "backfill" and "; over the laid cable: wheel " in p["message"]]
-    assert said, "no backfill pass says it runs over the cable on the shipped route"
-    for p in said:
-        wheel = p["message"].split("; over the laid cable: wheel ")[1].split(" ")[0]
-        path = np.asarray(p["path"])
-        poses = []
-        for a, b in zip(path[:-1], path[1:]):
-            n = max(1, int(np.ceil(np.linalg.norm(b[:2] - a[:2]) / 0.005)))
-            turn = np.remainder(b[2] - a[2] + np.pi, 2 * np.pi) - np.pi
-            poses += [[*(a[:2] + (b[:2] - a[:2]) * f), a[2] + turn * f] for f in np.arange(n) / n]
-        contact = wheel_poses(r, np.array(poses))[wheel]
-        seg_a, seg_b = route[:-1], route[1:]
-        d = seg_b - seg_a
-        rel = contact[:, None, :] - seg_a[None, :, :]
-        t = np.clip(np.einsum("psk,sk->ps", rel, d) / np.einsum("sk,sk->s", d, d), 0, 1)
-        gap = np.linalg.norm(rel - t[..., None] * d[None, :, :], axis=2).min()
-        assert gap < 0.5 * r.wheel.width
+    corridor = 0.5 * js["problem"]["cable"]["diameter"] + 0.005  # the spec's default corridor half-width
+    assert [s["side"] for s in js["cable"]["stretches"]] == ["right", "left"]
+    backfill = [p for p in js["passes"] if p["kind"] == "backfill"]
+    assert len(backfill) == 2
+    closest = np.inf
+    for p in backfill:
+        poses = densify(np.asarray(p["path"]))
+        for wheel, contact in wheel_poses(ROVER, poses).items():
+            closest = min(closest, distance_to_route(contact, route).min())
+    assert closest > corridor + 0.5 * ROVER.wheel.width, closest
+    assert min(js["cable"]["cover"]) >= js["cable"]["cover_required"] - 1e-9
 
 
 def test_a_task_result_reads_back_from_its_files_and_plot_redraws_its_figures(cable, tmp_path):
@@ -390,6 +392,75 @@ def test_leads_blocked_both_ways_by_a_trench_and_a_cable_corridor_fail_naming_th
     assert "forward: no clear lead-in" in forward and "enters the open trench" in forward
     assert "reverse: no clear lead-in" in reverse and "enters the cable corridor" in reverse
     assert "not the pass's own tracks" in forward and "before the first station" in reverse
+
+
+def test_a_backfill_pass_whose_wheels_would_cross_the_laid_cable_is_not_driven_and_names_the_wheel(tmp_path):
+    from planner.tasks.work import TaskFailed
+
+    # a cable laid across the line at x = 0.2 m: the rear wheels run over it whichever way the pass is driven
+    run = lead_run(tmp_path, cable=[[0.2, -0.5], [0.2, 0.5]])
+    run.cable_work = "cable"
+    with pytest.raises(TaskFailed) as err:
+        run.working_pass("backfill", LEAD_LINE, lambda path, direction: None, lambda run_, rec: {}, work="cable")
+    msg = err.value.message
+    assert msg.startswith("backfill pass 1: no way along the line: forward: wheel ") and "\n" not in msg
+    ways = msg.split(": no way along the line: ")[1].split("; ")
+    assert [w.split(":")[0] for w in ways] == ["forward", "reverse"]
+    for way, heading in zip(ways, (0.0, math.pi)):
+        assert "enters the cable corridor, over the laid cable, with the rover at (" in way
+        wheel = way.split("wheel ")[1].split(" ")[0]
+        x, y = (float(v.strip().split(" ")[0]) for v in way.split("with the rover at (")[1].split(")")[0].split(","))
+        contact = wheel_poses(ROVER, np.array([[x, y, heading]]))[wheel][0]
+        # the named wheel is the one at the cable: its tread within reach of the corridor (the checker's margin)
+        assert abs(contact[0] - 0.2) < run.cable_half_width + ROVER.wheel.radius + ROVER.wheel.width
+
+
+def test_a_constant_offset_backfill_line_crosses_the_cable_at_a_bend_towards_its_spoil_and_the_swung_out_one_does_not():
+    # The shipped route with its spoil on the left: along the spoil ridge (61 mm left of the route, driven either
+    # way) the front-right wheel, a wheelbase ahead of the trenching one, cuts across the route beyond the first
+    # bend (a left turn: the ridge is on its inside). backfill_offsets swings the line out there, computed from
+    # the wheels' positions: every station then clears the corridor, by the pass's own check.
+    from dynamics.multipass import centre_poses_for
+    from planner.tasks.cable import backfill_offsets
+    from planner.tasks.work import TaskRun, extend, resample, right_normals
+
+    task = load_task(PROBLEMS / "cable-burial.yaml")
+    run = TaskRun(task)
+    run.cable_route = resample(task.cable.route, task.station_spacing)
+    run.cable_half_width, run.cable_work = task.cable.corridor_half_width, "cable"
+    line = resample(extend(task.cable.route, 0.05), task.station_spacing)
+    normal, base, sigma = right_normals(line), 0.061, -1.0
+    checker = run.checker()
+    stations = run.lead_checker(np.zeros(run.height_map.z.shape, dtype=bool), checker)
+    turn = math.atan2(0.12, 0.6)
+    for direction, order in (("forward", 1), ("reverse", -1)):
+        flat = centre_poses_for(ROVER, "rear-right", (line + sigma * base * normal)[::order])
+        why = run.stations_clear(flat, stations, whose="over the laid cable")
+        assert why is not None and why.startswith("wheel front-right enters the cable corridor"), why
+        d = backfill_offsets(run, line, base, sigma, direction)
+        assert np.all(d >= base - 1e-12)
+        assert d.max() >= base + ROVER.wheelbase * math.sin(turn)  # the wheel ahead's shortfall at the bend
+        swung = centre_poses_for(ROVER, "rear-right", (line + sigma * d[:, None] * normal)[::order])
+        assert run.stations_clear(swung, stations) is None
+        # the straight end away from the bends keeps the ridge's offset
+        far = -1 if direction == "forward" else 0
+        assert d[far] < base + 0.01
+
+
+def test_pile_stretches_put_the_spoil_on_the_outside_of_each_bend():
+    from planner.tasks.cable import pile_stretches
+
+    route = [[0.0, 0.0], [0.7, 0.0], [1.3, 0.12], [2.0, 0.12]]  # left turn, then right turn
+    (a, side_a), (b, side_b) = pile_stretches(route, "outside")
+    assert (side_a, side_b) == ("right", "left")
+    np.testing.assert_allclose(a[-1], b[0])
+    np.testing.assert_allclose(a[-1], [1.0, 0.06], atol=1e-12)  # half-way between the bends
+    np.testing.assert_allclose(np.vstack([a[:-1], b]), [[0, 0], [0.7, 0], [1.0, 0.06], [1.3, 0.12], [2.0, 0.12]])
+    assert [s for _, s in pile_stretches(route, "left")] == ["left"]
+    assert [s for _, s in pile_stretches([[0, 0], [1, 0]], "outside")] == ["left"]  # no bend
+    assert [s for _, s in pile_stretches([[0, 0], [1, 0], [2, -1], [2, -2]], "outside")] == ["left"]  # right turns
+    mirrored = pile_stretches([[x, -y] for x, y in route], "outside")
+    assert [s for _, s in mirrored] == ["left", "right"]
 
 
 def test_a_lead_stops_short_of_an_earlier_trench_when_the_checker_accepts_a_shorter_one(tmp_path):

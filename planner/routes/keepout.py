@@ -164,9 +164,18 @@ class KeepOut:
         code = (_dilate(trench, r_cells).astype(np.uint8) * TRENCH) | (_dilate(pile, r_cells).astype(np.uint8) * PILE)
         if self.cable_route is not None:
             X, Y = np.meshgrid(hm.x_nodes, hm.y_nodes, indexing="ij")
-            near = distance_to_polyline(X, Y, self.cable_route) <= self.cable_half_width + rho + h / math.sqrt(2)
+            near = distance_to_polyline(X, Y, self.cable_route) <= self.corridor_reach(wheel, pad)
             code |= near.astype(np.uint8) * CABLE
         return KeepOutGrid(hm.x0, hm.y0, h, code.shape[0], code.shape[1], code.tobytes(), offsets)
+
+    def corridor_reach(self, wheel: Wheel, pad: float = 0.0) -> float:
+        """Distance [m] from the cable's axis within which :meth:`prepare` marks a node as cable corridor.
+
+        ``cable_half_width + rho + h / sqrt(2)`` (module doc). A lookup point reads the node
+        nearest to it, within ``h / sqrt(2)``: a point farther than this reach plus
+        ``h / sqrt(2)`` from the axis is never in the corridor.
+        """
+        return self.cable_half_width + self.lookup(wheel, pad)[1] + self.height_map.spacing / math.sqrt(2)
 
     @staticmethod
     def lookup(wheel: Wheel, pad: float = 0.0) -> tuple[tuple, float]:

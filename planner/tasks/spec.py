@@ -171,7 +171,7 @@ class CableSpec(_Model):
     route: list[Point]
     diameter: _ranged(0.0, 0.2, lo_open=True, unit="m")
     cover: _ranged(0.0, 0.5, lo_open=True, unit="m")
-    pile_side: Literal["left", "right"] = "left"
+    pile_side: Literal["left", "right", "outside"] = "left"
     trench_width: _ranged(0.0, 1.0, lo_open=True, unit="m") | None = None
     depth_margin: _ranged(0.0, 0.1, unit="m") = 0.003
     corridor_half_width: _ranged(0.0, 0.5, unit="m") | None = None

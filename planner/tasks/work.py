@@ -38,24 +38,27 @@ the rover's four wheels over the pass's own stations
 of the paths of the lookup points: for the K10 mini on a 10 mm grid up to 63 mm
 beside a wheel's centre and 87 mm beyond it at the first and last stations),
 i.e. what the pass drives over anyway (its line's trench and ruts from earlier
-passes, the spoil it works), but those another work made; for the lead-out
-also every node the pass itself turned into trench or pile. (A node no pass
-made, as on a map edited by hand, counts as the pass's own where it is seen.)
-Nothing is prolonged along the line beyond the stations, and the cable corridor
-is never the pass's own on its leads.
+passes, the spoil it works), but those another work made; and the trench and
+pile nodes the pass's own work made that the lookups see from the wheels over
+the straight prolongations of the first and last poses (``routes.max_lead``
+each way: where the pass's line goes on into its own work, as a stretch of a
+cable route whose neighbouring stretch was dug first, planner.tasks.cable);
+for the lead-out also every node the pass itself turned into trench or pile.
+(A node no pass made, as on a map edited by hand, counts as the pass's own
+where the stations see it, not beyond them.) The cable corridor is never the
+pass's own on its leads.
 
 Stations. Along the pass's stations (every ``LEAD_STEP``, all four wheels,
 the trenching wheel too) no wheel may meet a trench or pile that is not the
-pass's own, nor the cable corridor unless the pass is of the cable's work (its
-backfill passes work beside the cable: it is not refused there, but the first
-wheel found over the corridor is said in the pass's message, "; over the laid
-cable: wheel front-right enters the cable corridor, with the rover at ...";
-on the shipped task the front-right wheel's contact point passes within 9 mm
-of the cable's axis where the route bends, its tread 50 mm wide). A direction
-that would fails with which wheel meets what
-and where ("dig pass 2: no way along the line: forward: wheel front-right
-enters the open trench, not the pass's own work, with the rover at (0.200 m,
--0.240 m), 0.01 m along the pass; reverse: ..."); the other direction is tried.
+pass's own, nor the laid cable's corridor (under every pass, the cable's own
+backfill passes too: they work beside the cable, never over it). A direction
+that would fails with which wheel meets what and where ("dig pass 2: no way
+along the line: forward: wheel front-right enters the open trench, not the
+pass's own work, with the rover at (0.200 m, -0.240 m), 0.01 m along the pass;
+reverse: ..."; "backfill pass 4: no way along the line: forward: wheel
+front-right enters the cable corridor, over the laid cable, with the rover at
+..."); the other direction is tried. A cable's backfill lines are laid out so
+that no wheel comes there (:func:`planner.tasks.cable.backfill_offsets`).
 Own work is by work, not by place: a line that meets its own work elsewhere (a
 cable route that crosses itself or doubles back within a track width) drives
 through it.
@@ -310,7 +313,17 @@ class TaskRun:
         for xy in wheel_poses(rover, poses).values():
             own |= ko.seen_nodes(rover.wheel, np.column_stack([xy, poses[:, 2]]))
         if work is not None:
-            own &= (self.made_by == 0) | (self.made_by == self.work_id(work))
+            mine = self.made_by == self.work_id(work)
+            own &= (self.made_by == 0) | mine
+            # straight on beyond the first and last stations (as far as a lead may go): the trench and spoil
+            # this work made there, where the pass's line goes on into its own work (a stretch of a cable
+            # route whose neighbouring stretch was dug first)
+            n = self.task.routes.max_lead
+            for pose, sign in ((poses[0], -1.0), (poses[-1], 1.0)):
+                ends = np.array([pose, [pose[0] + sign * n * math.cos(pose[2]), pose[1] + sign * n * math.sin(pose[2]),
+                                        pose[2]]])
+                for xy in wheel_poses(rover, ends).values():
+                    own |= ko.seen_nodes(rover.wheel, np.column_stack([xy, ends[:, 2]])) & mine
         if before is not None:
             trench, pile = ko.node_masks()
             own |= (trench | pile) & ~before
@@ -329,7 +342,8 @@ class TaskRun:
     def lead_checker(self, own: np.ndarray, base, corridor: bool = True):
         """``base`` (the transit checker) with the pass's ``own`` nodes exempt from its keep-out: the leads' check.
 
-        ``corridor=False``: without the cable corridor (the stations of the cable's own passes).
+        ``corridor=False``: without the cable corridor (a pass's stations are checked against the
+        trench and pile of other works first, then against the corridor, each said in its own words).
         """
         from planner.routes.validity import RouteChecker
 
@@ -448,10 +462,13 @@ class TaskRun:
                           energy=float(plan.energy or 0.0), timing={"ompl": plan.planning_time})
 
     # -- working passes -------------------------------------------------------------
-    def working_pass(self, kind: str, line: np.ndarray, make_target, measure, *, reversible: bool = True,
+    def working_pass(self, kind: str, line, make_target, measure, *, reversible: bool = True,
                      work=None) -> PassRecord:
         """Plan and carry out one working pass along ``line`` (the trenching wheel's path, either direction).
 
+        ``line``: (N, 2) [m], driven either way; or a dict direction ("forward", "reverse") ->
+        (N, 2), each in the forward order, when the two ways of driving need lines of their own
+        (a cable's backfill: :func:`planner.tasks.cable.backfill_line`).
         ``make_target(wheel_path, direction) -> Target`` builds the pass's target from the
         current terrain (lateral y right of travel); ``measure(run) -> dict`` is what the
         terrain shows after it (stored in the record's ``achieved``). ``work`` (a hashable
@@ -459,13 +476,17 @@ class TaskRun:
         over each other's trenches and piles; None: the line itself (its coordinates).
         """
         t = self.task
+        lines = dict(line) if isinstance(line, dict) else {"forward": line, "reverse": line}
+        if not reversible:
+            lines.pop("reverse", None)
         if work is None:
-            work = ("line", np.round(np.asarray(line, dtype=float), 9).tobytes())
+            work = ("line", np.round(np.asarray(next(iter(lines.values())), dtype=float), 9).tobytes())
         label = f"{kind} pass {self.n_working + 1}"
         candidates, reasons = [], []
         checker = self.checker()
         n_lead = int(math.floor(t.routes.max_lead / LEAD_STEP))
-        for direction, path in (("forward", line), ("reverse", line[::-1])) if reversible else (("forward", line),):
+        for direction, forward_order in lines.items():
+            path = np.asarray(forward_order, dtype=float)[::-1 if direction == "reverse" else 1]
             poses = centre_poses_for(t.rover, t.trenching_wheel, path)
             why = self.footprint_clear(poses)
             if why is not None:
@@ -473,15 +494,14 @@ class TaskRun:
                 continue
             own = self.own_nodes(poses, work=work)
             other = self.lead_checker(own, checker)
-            # the cable's own (backfill) passes work beside its corridor: not kept out under their stations,
-            # but a wheel that passes over the laid cable is said in the pass's message
-            cable_pass = work == self.cable_work
-            why = self.stations_clear(poses, other if not cable_pass else
-                                      self.lead_checker(own, checker, corridor=False))
+            # another work's trench or pile under the stations, then the laid cable's corridor (kept out
+            # under every pass, the cable's own backfill passes too: no wheel drives over the laid cable)
+            why = self.stations_clear(poses, self.lead_checker(own, checker, corridor=False))
+            if why is None and self.cable_route is not None:
+                why = self.stations_clear(poses, other, whose="over the laid cable")
             if why is not None:
                 reasons.append(f"{direction}: {why}")
                 continue
-            over = self.stations_clear(poses, other, whose=None) if cable_pass else None
             d_in, why_in, note_in = self.lead(tuple(poses[0]), -1, checker, other)
             if why_in is not None:
                 reasons.append(f"{direction}: no clear lead-in within {t.routes.max_lead:g} m ({why_in})")
@@ -491,13 +511,12 @@ class TaskRun:
             out_block, _ = self.blocked(tuple(poses[-1]), +1, other, n_lead)
             pre = self._along(tuple(poses[0]), -d_in)
             tier = int(bool(note_in) or out_block is not None)  # a direction with both leads unhindered first
-            candidates.append((tier, self._rs_distance(self.pose, pre), direction, path, poses, d_in, note_in, pre,
-                               over))
+            candidates.append((tier, self._rs_distance(self.pose, pre), direction, path, poses, d_in, note_in, pre))
         if not candidates:
             raise TaskFailed("infeasible", f"{label}: no way along the line: " + "; ".join(reasons))
         candidates.sort(key=lambda c: c[:2])
         transit = None
-        for _, _, direction, path, poses, d_in, note_in, pre, over in candidates:
+        for _, _, direction, path, poses, d_in, note_in, pre in candidates:
             transit = self.transit(pre)
             if isinstance(transit, PassRecord):
                 break
@@ -550,8 +569,6 @@ class TaskRun:
                      "s_d": float(st.s_d), "sinkage": float(st.sinkage), "planned_depth": float(st.depth)}
                     for a, st in zip(arcs, result.stations)]
         notes = "".join(f"; {name} {note}" for name, note in (("lead-in", note_in), ("lead-out", note_out)) if note)
-        if over is not None:
-            notes += f"; over the laid cable: {over}"
         rec = PassRecord(kind, full, f"{label} ({direction}): {result.message}{notes}", wheel_path=path,
                          stations=stations,
                          duration=float(arcs[-1] / t.speed + (d_in + d_out) / t.routes.max_speed),
