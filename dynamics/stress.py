@@ -264,22 +264,23 @@ def resultant_fractions(soil: Soil, c: Contact, theta, jx, jy, ops: Ops):
 
     Each element across the width (the crossing-time limit, :func:`heading_mobilisation`)
     has its own j_x and the common j_y; the fractions are their mean across the width.
+    With ``soil.grouser_thrust_fraction`` chi each element's heading fraction is
+    chi f(j_x) + (1 - chi) f_x(resultant) (:func:`shear_stresses`), in the same pass
+    over the elements.
     """
     kx, ky = soil.shear_modulus_x, soil.shear_modulus_y
-    if c.crossing_length == 0:
+    chi = soil.grouser_thrust_fraction
+    thrust = not (isinstance(chi, (int, float)) and chi == 0)  # a casadi symbol while it is fitted
+    if c.crossing_length == 0 and not thrust:
         return resultant_mobilisation(jx / kx, jy / ky, ops)
+    elements = [(1.0, jx)] if c.crossing_length == 0 else across_width(c, theta)
     fx = fy = 0.0
-    for w, jx_eta in across_width(c, theta):
+    for w, jx_eta in elements:
         ax, ay = resultant_mobilisation(jx_eta / kx, jy / ky, ops)
+        if thrust:
+            ax = (1 - chi) * ax + chi * mobilised_fraction(jx_eta, kx, ops)
         fx, fy = fx + w * ax, fy + w * ay
     return fx, fy
-
-
-def heading_fraction(soil: Soil, c: Contact, theta, jx, ops: Ops):
-    """f_x [-] on j_x alone: Janosi-Hanamoto, the mean across the width with the crossing-time limit."""
-    if c.crossing_length == 0:
-        return mobilised_fraction(jx, soil.shear_modulus_x, ops)
-    return heading_mobilisation(c, theta, soil.shear_modulus_x, ops)
 
 
 def shear_stresses(soil: Soil, c: Contact, theta, sigma, ops: Ops):
@@ -297,11 +298,11 @@ def shear_stresses(soil: Soil, c: Contact, theta, sigma, ops: Ops):
     """
     jx, jy = shear_displacement(c, theta)
     limit = soil.cohesion + sigma * ca.tan(soil.friction_angle)
-    if not soil.shear_resultant:
-        return limit * heading_fraction(soil, c, theta, jx, ops), \
-            limit * mobilised_fraction(jy, soil.shear_modulus_y, ops)
-    fx, fy = resultant_fractions(soil, c, theta, jx, jy, ops)
-    chi = soil.grouser_thrust_fraction
-    if not (isinstance(chi, (int, float)) and chi == 0):  # a casadi symbol while it is fitted
-        fx = (1 - chi) * fx + chi * heading_fraction(soil, c, theta, jx, ops)
-    return limit * fx, limit * fy
+    if soil.shear_resultant:
+        fx, fy = resultant_fractions(soil, c, theta, jx, jy, ops)
+        return limit * fx, limit * fy
+    if c.crossing_length == 0:
+        fx = mobilised_fraction(jx, soil.shear_modulus_x, ops)
+    else:
+        fx = heading_mobilisation(c, theta, soil.shear_modulus_x, ops)
+    return limit * fx, limit * mobilised_fraction(jy, soil.shear_modulus_y, ops)
