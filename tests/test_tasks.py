@@ -107,6 +107,34 @@ def test_no_wheel_of_a_backfill_pass_comes_over_the_laid_cable_on_the_shipped_ro
     assert min(js["cable"]["cover"]) >= js["cable"]["cover_required"] - 1e-9
 
 
+def driven(path) -> tuple[float, float]:
+    """Length [m] of a transit's path and the part of it driven in reverse (displacement against the heading)."""
+    p = np.asarray(path, dtype=float)
+    d = np.diff(p[:, :2], axis=0)
+    seg = np.linalg.norm(d, axis=1)
+    backward = d[:, 0] * np.cos(p[:-1, 2]) + d[:, 1] * np.sin(p[:-1, 2]) < 0
+    return float(seg.sum()), float(seg[backward].sum())
+
+
+def test_the_shipped_cable_burial_runs_its_passes_back_and_forth_without_long_transits(cable):
+    # The first transit runs from the start to the route's west end (1.12 m apart, round the block). Every other
+    # transit between two passes of one stretch turns the rover onto the same line driven back (the lead poses
+    # a track apart: a Reeds-Shepp distance of 0.63 m on the K10 mini's turning radius), and one runs from the
+    # second stretch's backfill to the first's (1 m of route apart). On main before this the first stretch's dig
+    # passes all ran east (a westward lead-out would run off the site within routes.max_lead, which ranked it
+    # last) and each return drove 1.7-3.2 m, mostly in reverse: 12.3 m of transit, 5.5 m of it in reverse.
+    _, _, js, _ = cable
+    transits = [driven(p["path"]) for p in js["passes"] if p["kind"] == "transit"]
+    first, *others = transits
+    assert first[0] < 1.5
+    assert sorted(length for length, _ in others)[-2] < 1.0, transits  # all turns but the run between stretches
+    assert max(length for length, _ in others) < 2.0, transits
+    assert sum(length for length, _ in transits) < 8.0, transits
+    assert sum(back for _, back in transits) < 1.5, transits
+    digs = [p["direction"] for p in js["passes"] if p["kind"] == "dig"]
+    assert all(a != b for a, b in zip(digs[:2], digs[1:3])), digs  # the first stretch dug back and forth
+
+
 def test_a_task_result_reads_back_from_its_files_and_plot_redraws_its_figures(cable, tmp_path):
     from planner.cli import main
     from planner.output import read_any_result
@@ -574,3 +602,51 @@ def test_the_footprint_check_turns_the_short_way_between_headings_either_side_of
     assert run.site.footprint_violation(run.footprint, x, y0, yaw) == "hits obstacle circle 0"
     poses = np.array([[x0, y0, math.pi - 1e-3], [x1, y0, -math.pi + 1e-3]])
     assert run.footprint_clear(poses) is None
+
+
+def test_a_lead_out_that_would_run_off_the_site_within_max_lead_does_not_send_the_rover_round(tmp_path):
+    """The rover waits east of LEAD_LINE heading west; the site ends 0.8 m west of the line.
+
+    Driven in reverse (west) the pass starts 0.4 m ahead of the rover; its lead-out, straight on west, runs off
+    the site within routes.max_lead (1.2 m) but needs far less. On main that ranked reverse after forward, whose
+    lead-in pose lies west of the line heading east: a transit round the line (a turn and 0.8 m more).
+    """
+    from planner.tasks.work import TaskRun
+
+    run = TaskRun(load_task(short_task(tmp_path, site={"x_range": [-0.8, 2.4], "y_range": [-0.7, 0.7]},
+                                       start={"x": 0.95, "y": 0.0, "heading_deg": 180})))
+    start = np.array(run.pose)
+    rec = lead_dig(run)
+    assert rec.direction == "reverse", rec.message
+    x_end = np.asarray(rec.path)[-1, 0]
+    assert x_end - ROVER.wheelbase > run.task.x_range[0]  # the lead-out ended inside the site, short of its edge
+    transits = [r for r in run.records if r.kind == "transit"]
+    driven = sum(float(np.linalg.norm(np.diff(r.path[:, :2], axis=0), axis=1).sum()) for r in transits)
+    # the straight run back to the reverse lead-in pose (the rover stands on the line's prolongation, headed along it)
+    assert driven < 1.2 * np.hypot(*(np.asarray(rec.path)[0, :2] - start[:2])) + 0.05, driven
+
+
+def test_a_pass_whose_lead_out_is_blocked_after_it_is_undone_and_driven_the_other_way(tmp_path):
+    """A post 4 cm beyond the front of the rover at the reverse pass's last station: no lead-out that way.
+
+    The rover waits east of the line heading west, so reverse (nearest) is planned first; its lead-out,
+    known only once the pass has carved its ruts, runs into the post. The pass is undone (the terrain as
+    before it) and driven forward. (On main the task failed: "no clear lead-out".)
+    """
+    from dynamics.multipass import centre_poses_for
+    from planner.routes import Footprint
+    from planner.tasks.work import TaskRun
+
+    last = centre_poses_for(ROVER, "rear-right", LEAD_LINE[::-1])[-1]
+    r = 0.03
+    post = last[:2] + (Footprint.of(ROVER).half_length + 0.04 + r) * np.array([math.cos(last[2]), math.sin(last[2])])
+    run = TaskRun(load_task(short_task(tmp_path, site={"x_range": [-1.8, 2.4], "y_range": [-0.7, 0.7],
+                                                       "circles": [[float(post[0]), float(post[1]), r]]},
+                                       start={"x": 0.95, "y": 0.0, "heading_deg": 180})))
+    rec = lead_dig(run)
+    assert rec.direction == "forward", rec.message
+    assert [r_.kind for r_ in run.records] == ["transit", "dig"]  # the undone reverse pass left no record
+    # the terrain is that of one forward pass: nothing carved west of the line's start (the undone pass's lead-out end)
+    X, Y = np.meshgrid(run.height_map.x_nodes, run.height_map.y_nodes, indexing="ij")
+    west = X < -0.15
+    assert np.max(np.abs(run.height_map.z - run.z0)[west]) < 1e-12

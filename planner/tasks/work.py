@@ -70,22 +70,32 @@ a corridor it would cross. A lead that would is stopped short of it: if the
 transit checker accepts the last pose before it, the lead ends there (shorter
 than the usual ``LEAD_MARGIN`` beyond the first accepted pose; the record's
 message says so); otherwise that direction has no lead. The other keep-out does
-not grow during the pass (what the pass turns into trench or pile is its own),
-so the lead-out's room is known before the pass. Of the directions, those
-whose lead-in is full and whose lead-out meets nothing within ``routes.max_lead``
-are tried first; with no lead-in either way the task fails naming the pass, the
+not grow during the pass (what the pass turns into trench or pile is its own);
+the lead-out's length, though, depends on the ruts and spoil the pass leaves, so
+it is found after the pass. Of the directions, those whose lead-in is full are
+tried first; with no lead-in either way the task fails naming the pass, the
 wheel, the keep-out and where ("dig pass 2: no way along the line: forward: no
 clear lead-in within 1.2 m (wheel rear-left enters the open trench, not the
-pass's own tracks, with the rover at ...)"); a lead-out found blocked after the
-pass fails the same way.
+pass's own tracks, with the rover at ...)"). A pass whose lead-out is found
+blocked after it is undone (the height map as before it; its transit is not
+driven) and the other direction tried; with neither, the task fails the same
+way ("...: forward: no clear lead-out within 1.2 m (rover footprint hits
+obstacle circle 0)").
 
 Order. Each working pass can be driven either way along its line; of the
 directions whose rover footprint clears the obstacles and whose stations meet
-no other work (and, first, whose leads are unhindered, above), the one whose lead-in
+no other work (and, first, whose lead-in is full, above), the one whose lead-in
 pose is nearest to the rover (Reeds-Shepp distance with the rover's turning
 radius, OMPL's ``ReedsSheppStateSpace``) is planned first, the other if that
-transit fails: a greedy nearest-start order that turns dig and backfill passes
-into back-and-forth runs instead of returning to the same end.
+transit fails or its lead-out turns out blocked: a greedy nearest-start order
+that turns dig and backfill passes into back-and-forth runs instead of
+returning to the same end. (Formerly a direction whose lead-out met any
+keep-out within ``routes.max_lead`` ranked last; the map's edge counts as
+keep-out, so a lead-out that needs 0.13 m but would run off the site within
+1.6 m sent the rover round to the other end: on the shipped cable burial its
+first stretch's three dig passes all ran east, 12.28 m of transits, 5.47 m in
+reverse, 534 s, 1750 J; now 5 dig passes back and forth, 7 transits of 6.44 m,
+0.60 m in reverse, 401 s, 1401 J: docs/multipass.md.)
 """
 
 from __future__ import annotations
@@ -484,7 +494,6 @@ class TaskRun:
         label = f"{kind} pass {self.n_working + 1}"
         candidates, reasons = [], []
         checker = self.checker()
-        n_lead = int(math.floor(t.routes.max_lead / LEAD_STEP))
         for direction, forward_order in lines.items():
             path = np.asarray(forward_order, dtype=float)[::-1 if direction == "reverse" else 1]
             poses = centre_poses_for(t.rover, t.trenching_wheel, path)
@@ -506,57 +515,28 @@ class TaskRun:
             if why_in is not None:
                 reasons.append(f"{direction}: no clear lead-in within {t.routes.max_lead:g} m ({why_in})")
                 continue
-            # The keep-out that is not this pass's own stays so through the pass (what the pass turns into
-            # trench or pile is its own), so whether the lead-out has its full room is known now.
-            out_block, _ = self.blocked(tuple(poses[-1]), +1, other, n_lead)
             pre = self._along(tuple(poses[0]), -d_in)
-            tier = int(bool(note_in) or out_block is not None)  # a direction with both leads unhindered first
+            tier = int(bool(note_in))  # a direction with a full lead-in first
             candidates.append((tier, self._rs_distance(self.pose, pre), direction, path, poses, d_in, note_in, pre))
         if not candidates:
             raise TaskFailed("infeasible", f"{label}: no way along the line: " + "; ".join(reasons))
         candidates.sort(key=lambda c: c[:2])
-        transit = None
+        done = None
         for _, _, direction, path, poses, d_in, note_in, pre in candidates:
             transit = self.transit(pre)
-            if isinstance(transit, PassRecord):
-                break
-            reasons.append(f"{direction}: transit failed: {transit}")
-        if not isinstance(transit, PassRecord):
+            if not isinstance(transit, PassRecord):
+                reasons.append(f"{direction}: transit failed: {transit}")
+                continue
+            done = self._carry_out(label, kind, path, direction, poses, make_target, work)
+            if isinstance(done, str):  # its lead-out is blocked: undone (the terrain as before it), the other way next
+                reasons.append(f"{direction}: no clear lead-out within {t.routes.max_lead:g} m ({done})")
+                continue
+            break
+        if not isinstance(done, tuple):
             raise TaskFailed("infeasible", f"{label}: " + "; ".join(reasons))
         if len(transit.path) > 1:
             self.add(transit)
-        # the schedule on the terrain this pass meets
-        arcs = arc_lengths(path)
-        target = make_target(path, direction)
-        problem = self.pass_problem(f"{t.name}-{kind}-{self.n_working + 1}", arcs, target)
-        t0 = time.perf_counter()
-        from planner.schedule import schedule_objective, solve
-
-        result = solve(problem)
-        nlp_time = time.perf_counter() - t0
-        self.timing["nlp"] += nlp_time
-        # A verified schedule is what a pass needs: whether it reaches the pass's own target is judged
-        # on the map by the task (a dig pass asked for more than one pass can dig still deepens).
-        if result.status not in ("success", "target-not-reached"):
-            raise TaskFailed("infeasible" if result.status == "infeasible" else result.status,
-                             f"{label}: the schedule solver says {result.status}: {result.message}")
-        s_t, s_d = result.column("s_t"), result.column("s_d")
-        beta_t = np.clip(np.radians(result.column("beta_t_deg")), -0.5 * np.pi, 0.5 * np.pi)  # deg round trip
-        energy = schedule_objective(problem, s_t, beta_t, s_d, exact=True)["energy"]
-        trench, pile = self.keepout().node_masks()
-        before = trench | pile
-        t0 = time.perf_counter()
-        outcome: PassOutcome = working_pass(self.height_map, t.soil, t.rover, poses, t.trenching_wheel, s_t, beta_t,
-                                            s_d, model=t.solver.model, trench_model=t.trench_model)
-        terrain_time = time.perf_counter() - t0
-        self.timing["terrain"] += terrain_time
-        self.height_map = outcome.height_map
-        checker = self.checker()
-        d_out, why_out, note_out = self.lead(tuple(poses[-1]), +1, checker,
-                                             self.lead_checker(self.own_nodes(poses, before, work), checker))
-        self.mark_work(before, work)
-        if why_out is not None:
-            raise TaskFailed("infeasible", f"{label}: no clear lead-out within {t.routes.max_lead:g} m ({why_out})")
+        arcs, result, energy, outcome, nlp_time, terrain_time, d_out, note_out = done
         post = self._along(tuple(poses[-1]), d_out)
         lead_in = [self._along(tuple(poses[0]), -d_in)]
         full = np.vstack([lead_in, poses, [post]])
@@ -579,6 +559,50 @@ class TaskRun:
         self.add(rec)
         self.snapshots.append((f"{self.n_working}: {kind} ({direction})", np.array(self.height_map.z)))
         return rec
+
+    def _carry_out(self, label: str, kind: str, path, direction: str, poses: np.ndarray, make_target, work):
+        """Schedule and carry out one way of a working pass on the terrain, then find its lead-out.
+
+        The schedule tuple (arcs, result, energy, outcome, nlp_time, terrain_time, d_out,
+        note_out) with the terrain and the work labels updated; or, if the lead-out is
+        blocked, why (a string) with the pass undone: the height map as before it (nothing
+        else is changed before the lead-out is known). A schedule the solver cannot give
+        raises TaskFailed.
+        """
+        from planner.schedule import schedule_objective, solve
+
+        t = self.task
+        arcs = arc_lengths(path)
+        target = make_target(path, direction)  # the schedule on the terrain this pass meets
+        problem = self.pass_problem(f"{t.name}-{kind}-{self.n_working + 1}", arcs, target)
+        t0 = time.perf_counter()
+        result = solve(problem)
+        nlp_time = time.perf_counter() - t0
+        self.timing["nlp"] += nlp_time
+        # A verified schedule is what a pass needs: whether it reaches the pass's own target is judged
+        # on the map by the task (a dig pass asked for more than one pass can dig still deepens).
+        if result.status not in ("success", "target-not-reached"):
+            raise TaskFailed("infeasible" if result.status == "infeasible" else result.status,
+                             f"{label}: the schedule solver says {result.status}: {result.message}")
+        s_t, s_d = result.column("s_t"), result.column("s_d")
+        beta_t = np.clip(np.radians(result.column("beta_t_deg")), -0.5 * np.pi, 0.5 * np.pi)  # deg round trip
+        energy = schedule_objective(problem, s_t, beta_t, s_d, exact=True)["energy"]
+        trench, pile = self.keepout().node_masks()
+        before = trench | pile
+        t0 = time.perf_counter()
+        outcome: PassOutcome = working_pass(self.height_map, t.soil, t.rover, poses, t.trenching_wheel, s_t, beta_t,
+                                            s_d, model=t.solver.model, trench_model=t.trench_model)
+        terrain_time = time.perf_counter() - t0
+        self.timing["terrain"] += terrain_time
+        undo, self.height_map = self.height_map, outcome.height_map
+        checker = self.checker()
+        d_out, why_out, note_out = self.lead(tuple(poses[-1]), +1, checker,
+                                             self.lead_checker(self.own_nodes(poses, before, work), checker))
+        if why_out is not None:
+            self.height_map = undo
+            return why_out
+        self.mark_work(before, work)
+        return arcs, result, energy, outcome, nlp_time, terrain_time, d_out, note_out
 
     def pass_problem(self, name: str, arcs: np.ndarray, target: Target) -> Problem:
         t = self.task
