@@ -76,10 +76,10 @@ class Soil:
         :func:`dynamics.stress.resultant_fractions`). False (Ishigami's
         independent directions) for the published presets.
     grouser_thrust_fraction : float
-        chi, with ``shear_resultant``: the fraction of the shear along the
-        heading that the grousers carry on the heading displacement alone
-        (Janosi-Hanamoto on j_x, as Ishigami 2007), the rest, 1 - chi, on the
-        resultant curve; the lateral shear stays on the resultant [-]
+        chi, with ``shear_resultant``: the grousers carry a fraction
+        chi cos(beta) of the shear along the heading on the heading
+        displacement alone (Janosi-Hanamoto on j_x, as Ishigami 2007), the
+        rest on the resultant curve; the lateral shear stays on the resultant [-]
         (docs/wheel.md, "Grouser thrust along the heading";
         :func:`dynamics.stress.shear_stresses`). 0 unless a preset sets it;
         without ``shear_resultant`` the heading shear is on j_x alone anyway

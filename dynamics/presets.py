@@ -45,9 +45,10 @@ Soils
     ``data/wheel_testbed_trials.csv`` (k10-testbed wheel, base testbed-sand,
     sideways contact, crossing-time limit and shear on the resultant
     displacement on; 10 parameters, 4 starts, all reaching the same optimum):
-    k 11884 kN/m^(n+2), K_x 40.9 mm, K_y 29.0 mm, c1 0.298, c2 -0.241,
-    lambda 0.427, n1 0.241, n2 0.732 (braking along the heading), lateral
-    softening a 3.43, grouser thrust along the heading chi 0.680. The soil's
+    k 11367 kN/m^(n+2), K_x 37.9 mm, K_y 28.7 mm, c1 0.268, c2 -0.187,
+    lambda 0.425, n1 0.221, n2 0.752 (braking along the heading), lateral
+    softening a 3.45, grouser thrust along the heading chi 1 (at the top of
+    its range: the whole heading shear across the grousers). The soil's
     strength and density (phi 29 deg, c 1 kPa, 1330 kg/m^3) and n0 1.46 are
     the authors' calibration, not fitted, so the bulldozing terms (frontal
     and side face) carry no fitted parameter. The command, the fit report and
@@ -118,9 +119,9 @@ SOILS: dict[str, Soil] = {
         "data/wheel_testbed_trials.csv (robomechanics/3d-terramechanics)",
     ),
     "testbed-calibrated": Soil.from_table(
-        phi_deg=29.0, c_kpa=1.0, n=1.46, k_c_table=0.0, k_phi_table=11884.0, K=0.040946, K_y=0.029042,
-        density=1330.0, c1=0.29789, c2=-0.24085, rebound_ratio=0.42659, exponent_driving=0.24148,
-        exponent_braking=0.73228, modulus_lateral=3.4340, grouser_thrust_fraction=0.67979, sideways_contact=True,
+        phi_deg=29.0, c_kpa=1.0, n=1.46, k_c_table=0.0, k_phi_table=11367.0, K=0.037922, K_y=0.028726,
+        density=1330.0, c1=0.26754, c2=-0.18709, rebound_ratio=0.42492, exponent_driving=0.22128,
+        exponent_braking=0.75242, modulus_lateral=3.4526, grouser_thrust_fraction=1.0, sideways_contact=True,
         side_crossing=True, shear_resultant=True,
         name="testbed-calibrated",
         source="trenchplan calibrate data/wheel_testbed_trials.csv --wheel k10-testbed --soil testbed-sand "

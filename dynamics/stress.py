@@ -33,8 +33,8 @@ Conventions (decided for the package, stated once here)
   and within w / (2 K) relative of the exact form everywhere.
 * With ``soil.shear_resultant`` the two directions share one curve on the
   resultant of the scaled displacements (:func:`resultant_fractions`); with
-  ``soil.grouser_thrust_fraction`` chi > 0 as well, a fraction chi of the
-  shear along the heading is mobilised on j_x alone (the grousers' thrust).
+  ``soil.grouser_thrust_fraction`` chi > 0 as well, a fraction chi cos(beta) of
+  the shear along the heading is mobilised on j_x alone (the grousers' thrust).
 """
 
 from __future__ import annotations
@@ -265,20 +265,21 @@ def resultant_fractions(soil: Soil, c: Contact, theta, jx, jy, ops: Ops):
     Each element across the width (the crossing-time limit, :func:`heading_mobilisation`)
     has its own j_x and the common j_y; the fractions are their mean across the width.
     With ``soil.grouser_thrust_fraction`` chi each element's heading fraction is
-    chi f(j_x) + (1 - chi) f_x(resultant) (:func:`shear_stresses`), in the same pass
-    over the elements.
+    g f(j_x) + (1 - g) f_x(resultant), g = chi cos(beta) (:func:`shear_stresses`),
+    in the same pass over the elements.
     """
     kx, ky = soil.shear_modulus_x, soil.shear_modulus_y
     chi = soil.grouser_thrust_fraction
     thrust = not (isinstance(chi, (int, float)) and chi == 0)  # a casadi symbol while it is fitted
     if c.crossing_length == 0 and not thrust:
         return resultant_mobilisation(jx / kx, jy / ky, ops)
+    g = chi * ca.cos(c.slip_angle) if thrust else 0.0  # the travel's component across the grousers
     elements = [(1.0, jx)] if c.crossing_length == 0 else across_width(c, theta)
     fx = fy = 0.0
     for w, jx_eta in elements:
         ax, ay = resultant_mobilisation(jx_eta / kx, jy / ky, ops)
         if thrust:
-            ax = (1 - chi) * ax + chi * mobilised_fraction(jx_eta, kx, ops)
+            ax = (1 - g) * ax + g * mobilised_fraction(jx_eta, kx, ops)
         fx, fy = fx + w * ax, fy + w * ay
     return fx, fy
 
@@ -289,12 +290,13 @@ def shear_stresses(soil: Soil, c: Contact, theta, sigma, ops: Ops):
     Fractions of the limit c + sigma tan(phi): each direction on its own curve
     (Ishigami 2007), or with ``shear_resultant`` on the resultant curve
     (:func:`resultant_fractions`). With ``grouser_thrust_fraction`` chi as
-    well, the heading fraction is chi f_x(j_x) + (1 - chi) f_x(resultant)
-    (docs/wheel.md, "Grouser thrust along the heading"): the grousers, plates
-    across the rim, push the soil along the heading by passive resistance,
-    mobilised by the heading displacement whatever the soil does sideways,
-    while across the heading they slide edgewise and only the friction on the
-    resultant acts. |f_x|, |f_y| <= 1; |f| <= sqrt(2 / (2 - chi)).
+    well, the heading fraction is g f_x(j_x) + (1 - g) f_x(resultant), g = chi
+    cos(beta) (docs/wheel.md, "Grouser thrust along the heading"): the grousers,
+    plates across the rim, push the soil along the heading by passive
+    resistance, mobilised by the heading displacement whatever the soil does
+    sideways, in proportion to the travel's component across them (cos beta);
+    along them (sin beta) the soil slides in the grooves and only the friction
+    on the resultant acts. |f_x|, |f_y| <= 1; |f| <= sqrt(2 / (2 - g)).
     """
     jx, jy = shear_displacement(c, theta)
     limit = soil.cohesion + sigma * ca.tan(soil.friction_angle)

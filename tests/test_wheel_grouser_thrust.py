@@ -30,7 +30,8 @@ def _stresses(soil_, ops, sinkage, slip_ratio, slip_angle, theta):
 
 @pytest.mark.parametrize("variant", VARIANTS)
 def test_heading_blends_the_two_laws_and_the_lateral_stays_on_the_resultant(variant):
-    """chi = 1: the heading fraction is Janosi-Hanamoto on j_x (Ishigami), the lateral the resultant law's."""
+    """g = chi cos(beta) of the heading fraction is Janosi-Hanamoto on j_x (Ishigami), the rest and the lateral
+    the resultant law's."""
     ops = VARIANTS[variant]
     rng = np.random.default_rng(5)
     for s, beta, z, u in zip(rng.uniform(-1, 0.9, 60), rng.uniform(-np.pi / 2, np.pi / 2, 60),
@@ -40,10 +41,11 @@ def test_heading_blends_the_two_laws_and_the_lateral_stays_on_the_resultant(vari
         ix, iy = _stresses(SAND.replace(shear_resultant=False), ops, z, s, beta, theta)
         rx, ry = _stresses(SAND, ops, z, s, beta, theta)
         for chi in (0.3, 1.0):
+            g = chi * np.cos(beta)
             fx, fy = _stresses(SAND.replace(grouser_thrust_fraction=chi), ops, z, s, beta, theta)
-            assert fx == pytest.approx(chi * ix + (1 - chi) * rx, abs=1e-12)
+            assert fx == pytest.approx(g * ix + (1 - g) * rx, abs=1e-12)
             assert fy == pytest.approx(ry, abs=1e-12)
-            assert abs(fx) <= 1.0 + 1e-12 and np.hypot(fx, fy) <= np.sqrt(2 / (2 - chi)) + 1e-12
+            assert abs(fx) <= 1.0 + 1e-12 and np.hypot(fx, fy) <= np.sqrt(2 / (2 - g)) + 1e-12
 
 
 @pytest.mark.parametrize("model", MODELS)
@@ -62,7 +64,7 @@ def test_the_grousers_push_along_the_heading_at_a_slip_angle(model):
     heading (the heading shear is no longer shared with the sideways slide); the lateral force is the same."""
     kw = dict(slip_ratio=np.array([-1.0, -0.5, 0.5, 0.9]), slip_angle=np.radians(60.0), sinkage=0.045, model=model)
     base = evaluate_wheel(SAND, WHEEL, **kw)
-    thrust = evaluate_wheel(SAND.replace(grouser_thrust_fraction=0.7), WHEEL, **kw)
+    thrust = evaluate_wheel(SAND.replace(grouser_thrust_fraction=1.0), WHEEL, **kw)
     assert np.all(thrust["Fx"][:2] < base["Fx"][:2] - 1.0)  # braking: more resistance [N]
     assert np.all(thrust["Fx"][2:] > base["Fx"][2:])  # driving: more thrust,
     assert thrust["Fx"][2] > base["Fx"][2] + 2.0  # most where the slide turns the resultant sideways [N]
@@ -80,3 +82,18 @@ def test_closed_form_agrees_with_reference(variant):
     for k in ("Fx", "Fy", "Fz", "torque"):
         scale = np.max(np.abs(ref[k]))
         assert np.max(np.abs(cf[k] - ref[k])) < 0.01 * scale, k
+
+
+@pytest.mark.parametrize("model", MODELS)
+def test_no_thrust_when_the_soil_flows_along_the_grousers(model):
+    """At 90 deg the travel runs along the grousers (cos beta = 0): nothing changes; close to it the thrust
+    fades with cos beta, so even a locked wheel's force along the heading has no step there."""
+    sand = SAND.replace(grouser_thrust_fraction=1.0)
+    kw = dict(slip_ratio=np.array([-1.0, -0.5, 0.0, 0.5, 0.9]), slip_angle=np.radians(90.0), sinkage=0.06, model=model)
+    for k in ("Fx", "Fy", "Fz"):
+        np.testing.assert_allclose(evaluate_wheel(sand, WHEEL, **kw)[k], evaluate_wheel(SAND, WHEEL, **kw)[k],
+                                   rtol=1e-9, atol=1e-9)
+    near = np.radians([88.0, 89.0, 89.9, 89.99, 90.0])
+    locked = evaluate_wheel(sand, WHEEL, slip_ratio=-1.0, slip_angle=near, load=18.0, model=model)
+    fx = locked["Fx"] - locked["bulldozing"]
+    assert np.max(np.abs(np.diff(fx))) < 1.0  # N per step; with g = chi (no cos beta) it steps 9.5 N
