@@ -135,6 +135,25 @@ def test_the_shipped_cable_burial_runs_its_passes_back_and_forth_without_long_tr
     assert all(a != b for a, b in zip(digs[:2], digs[1:3])), digs  # the first stretch dug back and forth
 
 
+def test_the_shipped_cable_burial_books_every_planning_second_on_a_record(cable):
+    # The records' timings add up to the task's: a transit tried for a pass and not driven is booked on that
+    # pass. On main the 7 transits' OMPL times summed to 4.0 s of 24.4 s: backfill pass 7's nearest lead-in
+    # (reverse) is unreachable and its two runs searched 300 000 checks each (about 22 s) before the other
+    # direction was tried, a time no record held.
+    _, _, js, _ = cable
+    for part in ("ompl", "nlp", "terrain"):
+        booked = sum(p["timing"].get(part, 0.0) for p in js["passes"])
+        assert booked == pytest.approx(js["totals"]["planning_time"][part], rel=1e-9), part
+    tried = [(i, p["timing"]["transit_attempts"]) for i, p in enumerate(js["passes"]) if "transit_attempts" in p["timing"]]
+    assert tried, "the shipped run tries a transit it does not drive"
+    for i, attempts in tried:
+        assert attempts[-1]["outcome"] == "driven" and all(a["outcome"] != "driven" for a in attempts[:-1])
+        assert js["passes"][i]["timing"]["ompl"] == pytest.approx(sum(a["ompl"] for a in attempts[:-1]))
+        budget = js["problem"]["routes"]["max_checks"]  # a failed transit searched its whole budget, every run
+        for a in attempts[:-1]:
+            assert a["outcome"] != "transit failed" or min(a["checks"]) >= budget, a
+
+
 def test_a_task_result_reads_back_from_its_files_and_plot_redraws_its_figures(cable, tmp_path):
     from planner.cli import main
     from planner.output import read_any_result
@@ -650,3 +669,9 @@ def test_a_pass_whose_lead_out_is_blocked_after_it_is_undone_and_driven_the_othe
     X, Y = np.meshgrid(run.height_map.x_nodes, run.height_map.y_nodes, indexing="ij")
     west = X < -0.15
     assert np.max(np.abs(run.height_map.z - run.z0)[west]) < 1e-12
+    # the undone pass's schedule and carving, and the transit planned for it, are booked on the pass driven
+    tried = rec.timing["transit_attempts"]
+    assert [(a["direction"], a["outcome"]) for a in tried] == [("reverse", "lead-out blocked"), ("forward", "driven")]
+    assert rec.timing["ompl"] == pytest.approx(tried[0]["ompl"]) and rec.timing["ompl"] > 0
+    for part in ("ompl", "nlp", "terrain"):
+        assert sum(r_.timing.get(part, 0.0) for r_ in run.records) == pytest.approx(run.timing[part], rel=1e-9), part

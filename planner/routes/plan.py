@@ -117,7 +117,7 @@ def _ompl_run(is_valid, terrain: TerrainRover, site: Site, start, goal, *, tol, 
               ompl_seed: int, time_limit: float, max_speed: float, max_curvature: float,
               resolution: float, max_control_steps: int, connect_radius: float, max_checks: int | None,
               reverse: bool, reverse_cost: float = 1.0):
-    """One seeded OMPL search; the raw route as pieces (gear, curvature, length), or None; and its time [s]."""
+    """One seeded OMPL search: the raw route as pieces (gear, curvature, length) or None, its time [s], its checks."""
     from ompl import base as ob, control as oc, util as ou
 
     level = ou.getLogLevel()
@@ -180,7 +180,7 @@ def _ompl_run(is_valid, terrain: TerrainRover, site: Site, start, goal, *, tol, 
         ss.solve(ob.plannerOrTerminationCondition(budget, ob.timedPlannerTerminationCondition(time_limit)))
     elapsed = time.perf_counter() - t0
     if not ss.haveExactSolutionPath():
-        return None, elapsed
+        return None, elapsed, checks[0]
     path = ss.getSolutionPath()
     controls = [(c[0], c[1]) for c in path.getControls()]
     durations = list(path.getControlDurations())
@@ -193,7 +193,7 @@ def _ompl_run(is_valid, terrain: TerrainRover, site: Site, start, goal, *, tol, 
         x, y, yaw, length = terrain.advance_time(*pose, u, k, d)
         pieces.append((1 if u > 0 else -1, float(k), length))  # u == 0: no motion, dropped by merge
         pose = (x, y, yaw)
-    return merge(pieces + (tail or [])), elapsed
+    return merge(pieces + (tail or [])), elapsed, checks[0]
 
 
 def _verify(checker: RouteChecker, poses: np.ndarray, goal, tol) -> str | None:
@@ -353,7 +353,7 @@ def plan_route(site: Site, keepout: KeepOut, rover: Rover, soil: Soil, start, go
         return ((math.hypot(x - start[0], y - start[1]) <= near or math.hypot(x - goal[0], y - goal[1]) <= near)
                 and checker.is_valid(x, y, yaw))
     stats = {"planner": planner, "seed": seed, "runs": 0, "ompl_time": 0.0, "shortcut_time": 0.0,
-             "raw_lengths": [], "lengths": [], "best_run": None}
+             "raw_lengths": [], "lengths": [], "best_run": None, "checks": []}
 
     def infeasible(message):
         return RoutePlan("infeasible", message, planning_time=time.perf_counter() - t_start, stats=stats)
@@ -365,13 +365,14 @@ def plan_route(site: Site, keepout: KeepOut, rover: Rover, soil: Soil, start, go
 
     best, best_cost = None, math.inf
     for run in range(runs):
-        raw, elapsed = _ompl_run(search_valid, terrain, site, start, goal, tol=tol, planner=planner,
+        raw, elapsed, n_checks = _ompl_run(search_valid, terrain, site, start, goal, tol=tol, planner=planner,
                                  ompl_seed=1 + 1000 * seed + run, time_limit=time_limit,
                                  max_speed=max_speed, max_curvature=max_curvature,
                                  resolution=resolution, max_control_steps=max_control_steps,
                                  connect_radius=connect_radius, max_checks=max_checks, reverse=reverse,
                                  reverse_cost=reverse_cost)
         stats["ompl_time"] += elapsed
+        stats["checks"].append(n_checks)  # state validity checks of each run's search (max_checks: its budget)
         if raw is None:
             stats["raw_lengths"].append(math.nan)
             stats["lengths"].append(math.nan)

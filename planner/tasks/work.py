@@ -96,6 +96,22 @@ keep-out, so a lead-out that needs 0.13 m but would run off the site within
 first stretch's three dig passes all ran east, 12.28 m of transits, 5.47 m in
 reverse, 534 s, 1750 J; now 5 dig passes back and forth, 7 transits of 6.44 m,
 0.60 m in reverse, 401 s, 1401 J: docs/multipass.md.)
+
+Planning time. Every record's ``timing`` [s] says what was spent on it, and
+the records add up to the task's ``totals.planning_time``: a transit's
+``ompl`` is its own :func:`planner.routes.plan_route` call; a working pass's
+``nlp`` and ``terrain`` are its schedule and its carving, and its ``ompl`` is
+the transits tried for it that were not driven (the nearest direction's
+transit that failed, or one whose pass was undone because its lead-out was
+blocked; the undone pass's ``nlp`` and ``terrain`` are added to the pass
+driven instead). With more than one direction tried the pass's
+``timing.transit_attempts`` lists them (direction, outcome, ``ompl`` [s],
+validity checks per OMPL run). A transit that fails is not quick: its runs
+each search until ``routes.max_checks`` (or ``time_limit``) before the
+other direction is tried. On the shipped cable burial backfill pass 7's
+nearest lead-in (reverse, at (1.357 m, -0.151 m): the first stretch's east
+end, among the ruts and spoil rows where the second stretch begins) is unreachable: 2 runs of 300 000 checks, about
+22 s, most of the task's OMPL time (README, Where the planning time goes).
 """
 
 from __future__ import annotations
@@ -129,7 +145,8 @@ class PassRecord:
     ``stations``: the working pass's schedule (arc s [m], t [s], s_t, beta_t_deg,
     s_d, sinkage [m]) and ``achieved`` what the terrain shows after it (floor depth
     or height per station, see the task). ``duration`` [s], ``energy`` [J],
-    ``soil_moved`` [m^3], ``timing`` [s] by part (ompl, nlp, terrain).
+    ``soil_moved`` [m^3], ``timing`` [s] by part (ompl, nlp, terrain; a
+    working pass's ompl: the transits tried for it and not driven, module doc, Planning time).
     """
 
     kind: str
@@ -452,14 +469,18 @@ class TaskRun:
         return float(space.distance(sa, sb))
 
     # -- transits -----------------------------------------------------------------
-    def transit(self, goal) -> PassRecord | str:
-        """Plan a transit from the rover's pose to ``goal``; the record, or why there is none."""
+    def transit(self, goal):
+        """Plan a transit from the rover's pose to ``goal``: (the record, or why there is none; the RoutePlan or None).
+
+        The plan's OMPL time is added to :attr:`timing`; the record's ``timing`` holds it too
+        (a caller that does not keep the record books that time elsewhere: :meth:`working_pass`).
+        """
         from planner.routes import plan_route
 
         t, r = self.task, self.task.routes
         if math.hypot(goal[0] - self.pose[0], goal[1] - self.pose[1]) <= r.goal_tolerance and \
                 abs(math.remainder(goal[2] - self.pose[2], 2 * math.pi)) <= r.goal_tolerance_yaw:
-            return PassRecord("transit", np.array([self.pose]), "already there")
+            return PassRecord("transit", np.array([self.pose]), "already there"), None
         plan = plan_route(self.site, self.keepout(), t.rover, t.soil, self.pose, goal,
                           goal_tolerance=(r.goal_tolerance, r.goal_tolerance_yaw), trenching_wheel=None,
                           seed=t.seed + len(self.records), runs=r.runs, time_limit=r.time_limit, max_checks=r.max_checks,
@@ -467,9 +488,9 @@ class TaskRun:
                           max_curvature=r.max_curvature, reverse_cost=r.reverse_cost)
         self.timing["ompl"] += plan.planning_time
         if not plan.ok:
-            return plan.message
+            return plan.message, plan
         return PassRecord("transit", plan.path, plan.message, duration=plan.duration,
-                          energy=float(plan.energy or 0.0), timing={"ompl": plan.planning_time})
+                          energy=float(plan.energy or 0.0), timing={"ompl": plan.planning_time}), plan
 
     # -- working passes -------------------------------------------------------------
     def working_pass(self, kind: str, line, make_target, measure, *, reversible: bool = True,
@@ -522,15 +543,30 @@ class TaskRun:
             raise TaskFailed("infeasible", f"{label}: no way along the line: " + "; ".join(reasons))
         candidates.sort(key=lambda c: c[:2])
         done = None
+        # Work spent on directions not taken (a transit that failed; a transit planned and a pass carried out
+        # whose lead-out then turned out blocked): booked on this pass's record, so that the records' timings
+        # add up to the task's (module doc, Planning time).
+        spent, attempts = {"ompl": 0.0, "nlp": 0.0, "terrain": 0.0}, []
         for _, _, direction, path, poses, d_in, note_in, pre in candidates:
-            transit = self.transit(pre)
+            transit, plan = self.transit(pre)
+            attempt = {"direction": direction, "ompl": 0.0 if plan is None else plan.planning_time,
+                       "checks": [] if plan is None else list(plan.stats.get("checks", []))}
+            attempts.append(attempt)
             if not isinstance(transit, PassRecord):
+                attempt["outcome"] = "transit failed"
+                spent["ompl"] += attempt["ompl"]
                 reasons.append(f"{direction}: transit failed: {transit}")
                 continue
+            before = dict(self.timing)
             done = self._carry_out(label, kind, path, direction, poses, make_target, work)
             if isinstance(done, str):  # its lead-out is blocked: undone (the terrain as before it), the other way next
+                attempt["outcome"] = "lead-out blocked"
+                spent["ompl"] += attempt["ompl"]
+                for part in ("nlp", "terrain"):
+                    spent[part] += self.timing[part] - before[part]
                 reasons.append(f"{direction}: no clear lead-out within {t.routes.max_lead:g} m ({done})")
                 continue
+            attempt["outcome"] = "driven"
             break
         if not isinstance(done, tuple):
             raise TaskFailed("infeasible", f"{label}: " + "; ".join(reasons))
@@ -554,7 +590,11 @@ class TaskRun:
                          duration=float(arcs[-1] / t.speed + (d_in + d_out) / t.routes.max_speed),
                          energy=float(energy), soil_moved=float(outcome.displaced_volume), lead=(d_in, d_out),
                          direction=direction,
-                         timing={"nlp": nlp_time, "terrain": terrain_time, "relax_iterations": outcome.relax.iterations})
+                         timing={"ompl": spent["ompl"], "nlp": nlp_time + spent["nlp"],
+                                 "terrain": terrain_time + spent["terrain"],
+                                 "relax_iterations": outcome.relax.iterations})
+        if len(attempts) > 1:
+            rec.timing["transit_attempts"] = attempts
         rec.achieved = measure(self, rec)
         self.add(rec)
         self.snapshots.append((f"{self.n_working}: {kind} ({direction})", np.array(self.height_map.z)))
