@@ -135,23 +135,27 @@ def test_the_shipped_cable_burial_runs_its_passes_back_and_forth_without_long_tr
     assert all(a != b for a, b in zip(digs[:2], digs[1:3])), digs  # the first stretch dug back and forth
 
 
-def test_the_shipped_cable_burial_books_every_planning_second_on_a_record(cable):
+def test_the_shipped_cable_burial_books_every_planning_second_on_a_record_and_searches_its_dead_end_briefly(cable):
     # The records' timings add up to the task's: a transit tried for a pass and not driven is booked on that
     # pass. On main the 7 transits' OMPL times summed to 4.0 s of 24.4 s: backfill pass 7's nearest lead-in
-    # (reverse) is unreachable and its two runs searched 300 000 checks each (about 22 s) before the other
-    # direction was tried, a time no record held.
+    # (reverse) is unreachable and its two runs searched routes.max_checks = 300 000 checks each (about 22 s)
+    # before the other direction was tried, a time no record held. Now each direction is first searched with
+    # a tenth of the budget: the dead end costs 2 x 30 000 checks and the other direction's quick search,
+    # conclusive (no run near its budget), is the one driven.
     _, _, js, _ = cable
     for part in ("ompl", "nlp", "terrain"):
         booked = sum(p["timing"].get(part, 0.0) for p in js["passes"])
         assert booked == pytest.approx(js["totals"]["planning_time"][part], rel=1e-9), part
     tried = [(i, p["timing"]["transit_attempts"]) for i, p in enumerate(js["passes"]) if "transit_attempts" in p["timing"]]
     assert tried, "the shipped run tries a transit it does not drive"
+    budget = js["problem"]["routes"]["max_checks"]
+    wasted = 0
     for i, attempts in tried:
         assert attempts[-1]["outcome"] == "driven" and all(a["outcome"] != "driven" for a in attempts[:-1])
         assert js["passes"][i]["timing"]["ompl"] == pytest.approx(sum(a["ompl"] for a in attempts[:-1]))
-        budget = js["problem"]["routes"]["max_checks"]  # a failed transit searched its whole budget, every run
-        for a in attempts[:-1]:
-            assert a["outcome"] != "transit failed" or min(a["checks"]) >= budget, a
+        assert max(attempts[-1]["checks"]) < attempts[-1]["max_checks"]  # the driven search was conclusive
+        wasted += sum(sum(a["checks"]) for a in attempts[:-1])
+    assert wasted <= 0.25 * budget  # on main: 2 runs x 300 000 checks on the dead end
 
 
 def test_a_task_result_reads_back_from_its_files_and_plot_redraws_its_figures(cable, tmp_path):

@@ -96,6 +96,17 @@ keep-out, so a lead-out that needs 0.13 m but would run off the site within
 first stretch's three dig passes all ran east, 12.28 m of transits, 5.47 m in
 reverse, 534 s, 1750 J; now 5 dig passes back and forth, 7 transits of 6.44 m,
 0.60 m in reverse, 401 s, 1401 J: docs/multipass.md.)
+The transits are searched in that order first with a tenth of the check
+budget (``QUICK_CHECKS`` x ``routes.max_checks`` per OMPL run): a search none of
+whose runs reaches that budget (each found its route, or gave up on
+``time_limit``) is the very search the full budget would give (the same seeds,
+the same route) and is used; one that does is put back and, when no
+direction's quick search has given a pass, searched again with the full budget,
+in the same order. So a lead-in that cannot be reached costs a tenth of the
+budget when the other direction's transit is quick, not the whole budget; the
+order changes only where the nearest direction's transit needs more than a tenth
+of the budget and the other's less (the other is driven), never on the shipped
+tasks (their plans are the same as before).
 
 Planning time. Every record's ``timing`` [s] says what was spent on it, and
 the records add up to the task's ``totals.planning_time``: a transit's
@@ -106,12 +117,16 @@ transit that failed, or one whose pass was undone because its lead-out was
 blocked; the undone pass's ``nlp`` and ``terrain`` are added to the pass
 driven instead). With more than one direction tried the pass's
 ``timing.transit_attempts`` lists them (direction, outcome, ``ompl`` [s],
-validity checks per OMPL run). A transit that fails is not quick: its runs
-each search until ``routes.max_checks`` (or ``time_limit``) before the
-other direction is tried. On the shipped cable burial backfill pass 7's
-nearest lead-in (reverse, at (1.357 m, -0.151 m): the first stretch's east
-end, among the ruts and spoil rows where the second stretch begins) is unreachable: 2 runs of 300 000 checks, about
-22 s, most of the task's OMPL time (README, Where the planning time goes).
+validity checks per OMPL run, the budget, and ``deferred`` for a quick search
+put back, above). A transit that fails is not quick: each of its runs searches
+until its check budget (or ``time_limit``). On the shipped cable burial
+backfill pass 7's nearest lead-in (reverse, at (1.357 m, -0.151 m): the first
+stretch's east end, among the ruts and spoil rows where the second stretch
+begins) cannot be reached: with the full budget first that was 2 runs of
+300 000 checks, about 22 s of the task's 24.5 s of OMPL time, booked on no
+record; with the quick search first 2 runs of 30 000 checks, 2.1 s, and the
+forward transit (1789 and 3078 checks) is driven as before (README, Where the
+planning time goes).
 """
 
 from __future__ import annotations
@@ -134,6 +149,10 @@ LEAD_STEP = 0.01
 #: accepted too): the route search checks its states with a padded, stricter checker except within a
 #: few steps of its start and goal, so a transit must not start or end on the edge of a rut.
 LEAD_MARGIN = 0.05
+
+#: Share of ``routes.max_checks`` a direction's transit is first searched with (module doc, Order): an
+#: unreachable lead-in costs this share of the full budget before the other direction is tried.
+QUICK_CHECKS = 0.1
 
 
 @dataclass
@@ -469,11 +488,12 @@ class TaskRun:
         return float(space.distance(sa, sb))
 
     # -- transits -----------------------------------------------------------------
-    def transit(self, goal):
+    def transit(self, goal, max_checks: int | None = None):
         """Plan a transit from the rover's pose to ``goal``: (the record, or why there is none; the RoutePlan or None).
 
         The plan's OMPL time is added to :attr:`timing`; the record's ``timing`` holds it too
         (a caller that does not keep the record books that time elsewhere: :meth:`working_pass`).
+        ``max_checks``: the search's check budget per run (None: ``routes.max_checks``).
         """
         from planner.routes import plan_route
 
@@ -483,7 +503,8 @@ class TaskRun:
             return PassRecord("transit", np.array([self.pose]), "already there"), None
         plan = plan_route(self.site, self.keepout(), t.rover, t.soil, self.pose, goal,
                           goal_tolerance=(r.goal_tolerance, r.goal_tolerance_yaw), trenching_wheel=None,
-                          seed=t.seed + len(self.records), runs=r.runs, time_limit=r.time_limit, max_checks=r.max_checks,
+                          seed=t.seed + len(self.records), runs=r.runs, time_limit=r.time_limit,
+                          max_checks=r.max_checks if max_checks is None else max_checks,
                           planner=r.planner, traction_margin=r.traction_margin, max_speed=r.max_speed,
                           max_curvature=r.max_curvature, reverse_cost=r.reverse_cost)
         self.timing["ompl"] += plan.planning_time
@@ -547,11 +568,23 @@ class TaskRun:
         # whose lead-out then turned out blocked): booked on this pass's record, so that the records' timings
         # add up to the task's (module doc, Planning time).
         spent, attempts = {"ompl": 0.0, "nlp": 0.0, "terrain": 0.0}, []
-        for _, _, direction, path, poses, d_in, note_in, pre in candidates:
-            transit, plan = self.transit(pre)
+        # Each direction's transit is first searched with a small check budget (module doc, Order): a result
+        # no run of which reached that budget is the one the full budget gives, and is used; the others are
+        # searched again with the full budget, in the same order, once no direction's quick search was.
+        quick = max(1, int(t.routes.max_checks * QUICK_CHECKS))
+        queue = [(c, quick) for c in candidates]
+        while queue:
+            (_, _, direction, path, poses, d_in, note_in, pre), budget = queue.pop(0)
+            transit, plan = self.transit(pre, max_checks=budget)
             attempt = {"direction": direction, "ompl": 0.0 if plan is None else plan.planning_time,
-                       "checks": [] if plan is None else list(plan.stats.get("checks", []))}
+                       "checks": [] if plan is None else list(plan.stats.get("checks", [])), "max_checks": budget}
             attempts.append(attempt)
+            if budget < t.routes.max_checks and max(attempt["checks"], default=0) >= budget:
+                # a run stopped on the small budget: not conclusive (found or not), again with the full budget, later
+                attempt["outcome"] = "deferred"
+                spent["ompl"] += attempt["ompl"]
+                queue.append((next(c for c in candidates if c[2] == direction), t.routes.max_checks))
+                continue
             if not isinstance(transit, PassRecord):
                 attempt["outcome"] = "transit failed"
                 spent["ompl"] += attempt["ompl"]
@@ -565,6 +598,7 @@ class TaskRun:
                 for part in ("nlp", "terrain"):
                     spent[part] += self.timing[part] - before[part]
                 reasons.append(f"{direction}: no clear lead-out within {t.routes.max_lead:g} m ({done})")
+                queue = [q for q in queue if q[0][2] != direction]
                 continue
             attempt["outcome"] = "driven"
             break
