@@ -679,3 +679,36 @@ def test_a_pass_whose_lead_out_is_blocked_after_it_is_undone_and_driven_the_othe
     assert rec.timing["ompl"] == pytest.approx(tried[0]["ompl"]) and rec.timing["ompl"] > 0
     for part in ("ompl", "nlp", "terrain"):
         assert sum(r_.timing.get(part, 0.0) for r_ in run.records) == pytest.approx(run.timing[part], rel=1e-9), part
+
+
+def test_quick_transit_searches_too_small_to_conclude_are_searched_again_with_the_full_budget(tmp_path, monkeypatch):
+    """A quick budget of a few checks concludes nothing: every direction is put back ("deferred") and then
+    searched with the full budget in the nearest-first order, which gives the plan of full searches only."""
+    from dynamics.multipass import centre_poses_for
+    from planner.routes import Footprint
+    from planner.tasks import work
+    from planner.tasks.work import TaskRun
+
+    last = centre_poses_for(ROVER, "rear-right", LEAD_LINE[::-1])[-1]
+    r = 0.03
+    post = last[:2] + (Footprint.of(ROVER).half_length + 0.04 + r) * np.array([math.cos(last[2]), math.sin(last[2])])
+    spec = load_task(short_task(tmp_path, site={"x_range": [-1.8, 2.4], "y_range": [-0.7, 0.7],
+                                                "circles": [[float(post[0]), float(post[1]), r]]},
+                                start={"x": 0.95, "y": 0.0, "heading_deg": 180}))
+    runs = {}
+    for share in (1.0, 1e-5):  # 1: no quick search (its budget is the full one); 1e-5: 3 checks
+        monkeypatch.setattr(work, "QUICK_CHECKS", share)
+        run = TaskRun(spec)
+        runs[share] = (lead_dig(run), run)
+    (full, run_full), (rec, run) = runs[1.0], runs[1e-5]
+    tried = rec.timing["transit_attempts"]
+    assert [(a["direction"], a["outcome"]) for a in tried] == [
+        ("reverse", "deferred"), ("forward", "deferred"), ("reverse", "lead-out blocked"), ("forward", "driven")]
+    assert [a["max_checks"] for a in tried] == [3, 3, spec.routes.max_checks, spec.routes.max_checks]
+    assert [(a["direction"], a["outcome"]) for a in full.timing["transit_attempts"]] == [
+        ("reverse", "lead-out blocked"), ("forward", "driven")]
+    assert [r_.kind for r_ in run.records] == [r_.kind for r_ in run_full.records] == ["transit", "dig"]
+    for a, b in zip(run.records, run_full.records):
+        np.testing.assert_array_equal(a.path, b.path)
+    np.testing.assert_array_equal(run.height_map.z, run_full.height_map.z)
+    assert sum(r_.timing.get("ompl", 0.0) for r_ in run.records) == pytest.approx(run.timing["ompl"], rel=1e-9)
