@@ -116,12 +116,12 @@ def backfill_offsets(run: TaskRun, line: np.ndarray, base: float, sigma: float, 
     keepout = run.keepout()
     need = keepout.corridor_reach(rover.wheel) + h / math.sqrt(2) + CORRIDOR_MARGIN
     lookups, _ = KeepOut.lookup(rover.wheel)
-    normal, arcs, n = right_normals(line), arc_lengths(line), len(line)
+    arcs, n = arc_lengths(line), len(line)
     ahead = 1 if direction == "forward" else -1
     n_lead = int(math.floor(run.task.routes.max_lead / LEAD_STEP))
     d = np.full(n, float(base))
     for _ in range(OFFSET_ROUNDS):
-        path = line + sigma * d[:, None] * normal
+        path = offset(line, sigma * d)
         poses = centre_poses_for(rover, run.task.trenching_wheel, path[::ahead])
         samples = np.array(list(along_poses(poses)))  # k, f, x, y, heading
         # the straight prolongations a lead may drive (routes.max_lead before the first and beyond the last pose),
@@ -304,7 +304,7 @@ def plan_cable_burial(run: TaskRun) -> dict:
         """Median lateral distance [m] of the spoil ridge from a stretch's route, on its pile side."""
         pts, sigma = st["route"], _side_sign(st["side"])
         d = np.linspace(0.5 * cable.trench_width, 0.5 * cable.trench_width + 0.12, 49)
-        nr = offset(pts, 1.0) - pts
+        nr = right_normals(pts)
         grid = pts[:, None, :] + sigma * d[None, :, None] * nr[:, None, :]
         z = evaluate_height(run.height_map, grid[..., 0], grid[..., 1])
         return float(np.median(d[np.argmax(z, axis=1)]))
@@ -348,7 +348,7 @@ def plan_cable_burial(run: TaskRun) -> dict:
         base = max(ridge_offset(st), 0.5 * cable.trench_width + 0.5 * wheel.width)
         # each way of driving has its own line: it swings out before the bends it meets with the wheel ahead
         dist = {direction: backfill_offsets(run, line, base, sigma, direction) for direction in ("forward", "reverse")}
-        lines = {direction: line + sigma * d[:, None] * right_normals(line) for direction, d in dist.items()}
+        lines = {direction: offset(line, sigma * d) for direction, d in dist.items()}
         try:
             work("backfill", lines, fill_target_of(st, dist), backfill_measure)
         except TaskFailed as exc:

@@ -244,10 +244,13 @@ def right_normals(path) -> np.ndarray:
     return np.column_stack([np.sin(h), -np.cos(h)])
 
 
-def offset(path, distance: float) -> np.ndarray:
-    """The polyline moved ``distance`` [m] to the right of travel (left if negative), vertex by vertex."""
-    p = np.asarray(path, dtype=float)
-    return p + distance * right_normals(p)
+def offset(path, distance) -> np.ndarray:
+    """The polyline moved ``distance`` [m] to the right of travel (left if negative), vertex by vertex.
+
+    ``distance``: one distance, or one per vertex (N,).
+    """
+    p, d = np.asarray(path, dtype=float), np.asarray(distance, dtype=float)
+    return p + (d[:, None] if d.ndim else d) * right_normals(p)
 
 
 def along_poses(poses: np.ndarray):
@@ -520,7 +523,7 @@ class TaskRun:
 
         ``line``: (N, 2) [m], driven either way; or a dict direction ("forward", "reverse") ->
         (N, 2), each in the forward order, when the two ways of driving need lines of their own
-        (a cable's backfill: :func:`planner.tasks.cable.backfill_line`).
+        (a cable's backfill: :func:`planner.tasks.cable.backfill_offsets`).
         ``make_target(wheel_path, direction) -> Target`` builds the pass's target from the
         current terrain (lateral y right of travel); ``measure(run) -> dict`` is what the
         terrain shows after it (stored in the record's ``achieved``). ``work`` (a hashable
@@ -547,7 +550,8 @@ class TaskRun:
             other = self.lead_checker(own, checker)
             # another work's trench or pile under the stations, then the laid cable's corridor (kept out
             # under every pass, the cable's own backfill passes too: no wheel drives over the laid cable)
-            why = self.stations_clear(poses, self.lead_checker(own, checker, corridor=False))
+            plain = other if self.cable_route is None else self.lead_checker(own, checker, corridor=False)
+            why = self.stations_clear(poses, plain)
             if why is None and self.cable_route is not None:
                 why = self.stations_clear(poses, other, whose="over the laid cable")
             if why is not None:
@@ -574,7 +578,8 @@ class TaskRun:
         quick = max(1, int(t.routes.max_checks * QUICK_CHECKS))
         queue = [(c, quick) for c in candidates]
         while queue:
-            (_, _, direction, path, poses, d_in, note_in, pre), budget = queue.pop(0)
+            candidate, budget = queue.pop(0)
+            _, _, direction, path, poses, d_in, note_in, pre = candidate
             transit, plan = self.transit(pre, max_checks=budget)
             attempt = {"direction": direction, "ompl": 0.0 if plan is None else plan.planning_time,
                        "checks": [] if plan is None else list(plan.stats.get("checks", [])), "max_checks": budget}
@@ -583,7 +588,7 @@ class TaskRun:
                 # a run stopped on the small budget: not conclusive (found or not), again with the full budget, later
                 attempt["outcome"] = "deferred"
                 spent["ompl"] += attempt["ompl"]
-                queue.append((next(c for c in candidates if c[2] == direction), t.routes.max_checks))
+                queue.append((candidate, t.routes.max_checks))
                 continue
             if not isinstance(transit, PassRecord):
                 attempt["outcome"] = "transit failed"
@@ -608,8 +613,7 @@ class TaskRun:
             self.add(transit)
         arcs, result, energy, outcome, nlp_time, terrain_time, d_out, note_out = done
         post = self._along(tuple(poses[-1]), d_out)
-        lead_in = [self._along(tuple(poses[0]), -d_in)]
-        full = np.vstack([lead_in, poses, [post]])
+        full = np.vstack([[pre], poses, [post]])
         why = self.footprint_clear(full)
         if why is not None:  # the leads themselves (the stations were checked above)
             raise TaskFailed("infeasible", f"{label}: lead: {why}")
