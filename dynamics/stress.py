@@ -77,7 +77,7 @@ def lateral_modulus_factor(soil: Soil, slip_angle):
     soils' expressions are unchanged.
     """
     a = soil.modulus_lateral
-    if isinstance(a, (int, float)) and a == 0:
+    if _is_number(a) and a == 0:
         return 1.0
     return ca.exp(-a * (1 - ca.cos(slip_angle)))
 
@@ -270,7 +270,7 @@ def resultant_fractions(soil: Soil, c: Contact, theta, jx, jy, ops: Ops):
     """
     kx, ky = soil.shear_modulus_x, soil.shear_modulus_y
     chi = soil.grouser_thrust_fraction
-    thrust = not (isinstance(chi, (int, float)) and chi == 0)  # a casadi symbol while it is fitted
+    thrust = not (_is_number(chi) and chi == 0)  # a casadi symbol while it is fitted
     if c.crossing_length == 0 and not thrust:
         return resultant_mobilisation(jx / kx, jy / ky, ops)
     g = chi * ca.cos(c.slip_angle) if thrust else 0.0  # the travel's component across the grousers
