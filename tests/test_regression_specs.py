@@ -7,7 +7,10 @@ re-recorded for the sharpness continuation and the exact grid search (issue
 refactor must not change what any spec gives. Re-record only for an intended
 behaviour change:  ``python tests/test_regression_specs.py --record``.
 Every spec's schedule must also be no worse on the exact models than the best
-schedule of the exact grid search.
+schedule of the exact grid search. A symmetric problem's schedule may come out
+as the recorded one's mirror image (beta -> -beta, chosen by rounding, which
+differs between machines; docs/solver.md, "Choices where the sources are
+silent"): accepted only where the two score the same on the exact models.
 """
 
 from __future__ import annotations
@@ -25,9 +28,17 @@ GOLDEN = ROOT / "tests" / "data" / "regression_specs.json"
 #: The single-pass specs (``task:`` specs are multi-pass tasks: tests/test_tasks.py).
 PROBLEMS = sorted(p for p in (ROOT / "problems").glob("*.yaml") if not p.read_text().count("\ntask:"))
 
-#: Relative tolerance on the objective; absolute on s_t, s_d [-] and beta_t [deg].
+#: Relative tolerance on the objective; absolute on s_t [-] and beta_t [deg].
 OBJECTIVE_RTOL = 1e-6
 SCHEDULE_ATOL = 1e-5
+#: Absolute tolerance on s_d [-]. The driving wheels' slip enters the objective only through the energy
+#: tie-break (planner.nlp.ENERGY_TIE_BREAK, 1e-7) and, where traction is enforced, the traction rows:
+#: IPOPT's tolerance pins it to about 1e-4 (6e-5 apart on two machines for depth-ramp). Where traction
+#: is not enforced s_d prices nothing but the tie-break and is not compared (0.019 against 0.114 on
+#: two machines for testbed, the same objective to 1e-12).
+DRIVING_SLIP_ATOL = 1e-3
+#: Relative tolerance within which a schedule and its mirror image (beta -> -beta) score the same.
+MIRROR_RTOL = 1e-9
 
 
 def _solve(path: Path) -> dict:
@@ -48,6 +59,8 @@ def test_every_shipped_spec_has_a_golden_value():
 
 @pytest.mark.parametrize("path", PROBLEMS, ids=lambda p: p.stem)
 def test_spec_gives_the_recorded_result(path):
+    from planner.spec import load_problem
+
     want = json.loads(GOLDEN.read_text())[path.stem]
     got = _solve(path)
     assert got["status"] == want["status"]
@@ -62,7 +75,33 @@ def test_spec_gives_the_recorded_result(path):
         assert got["exact_objective"] <= got["grid_exact_objective"]
     for k in ("s_t", "beta_t_deg", "s_d"):
         assert len(got[k]) == len(want[k])
-        np.testing.assert_allclose(got[k], want[k], rtol=0, atol=SCHEDULE_ATOL, err_msg=k)
+    np.testing.assert_allclose(got["s_t"], want["s_t"], rtol=0, atol=SCHEDULE_ATOL, err_msg="s_t")
+    problem = load_problem(path)
+    beta = np.asarray(want["beta_t_deg"])
+    if _is_mirror(got["beta_t_deg"], beta) and _mirror_scores_the_same(problem, want):
+        beta = -beta  # a symmetric problem: rounding, which differs between machines, picks the sign
+    np.testing.assert_allclose(got["beta_t_deg"], beta, rtol=0, atol=SCHEDULE_ATOL, err_msg="beta_t_deg")
+    if problem.constraints.enforce_traction:
+        np.testing.assert_allclose(got["s_d"], want["s_d"], rtol=0, atol=DRIVING_SLIP_ATOL, err_msg="s_d")
+    else:
+        c = problem.constraints.slip_ratio_d
+        assert all(c.lo - 1e-9 <= v <= c.hi + 1e-9 for v in got["s_d"])
+
+
+def _is_mirror(got_deg, want_deg) -> bool:
+    """True if ``got`` is ``want`` mirrored (beta -> -beta) and not ``want`` itself."""
+    got_deg, want_deg = np.asarray(got_deg), np.asarray(want_deg)
+    return (np.max(np.abs(got_deg + want_deg)) <= SCHEDULE_ATOL < np.max(np.abs(got_deg - want_deg)))
+
+
+def _mirror_scores_the_same(problem, want: dict) -> bool:
+    """The recorded schedule and its mirror image have the same exact objective (the problem is symmetric)."""
+    from planner.nlp import schedule_objective
+
+    s_t, s_d, beta = (np.asarray(want[k]) for k in ("s_t", "s_d", "beta_t_deg"))
+    f = schedule_objective(problem, s_t, np.radians(beta), s_d, exact=True)["objective"]
+    f_m = schedule_objective(problem, s_t, -np.radians(beta), s_d, exact=True)["objective"]
+    return abs(f_m - f) <= MIRROR_RTOL * abs(f)
 
 
 if __name__ == "__main__" and sys.argv[1:] == ["--record"]:
