@@ -443,10 +443,11 @@ def test_leads_blocked_both_ways_by_a_trench_and_a_cable_corridor_fail_naming_th
     assert "forward: no clear lead-in" in forward and "enters the open trench" in forward
     assert "reverse: no clear lead-in" in reverse and "enters the cable corridor" in reverse
     assert "not the pass's own tracks" in forward and "before the first station" in reverse
+    assert not err.value.causes  # a lead-in into the corridor is not a pass over the laid cable
 
 
 def test_a_backfill_pass_whose_wheels_would_cross_the_laid_cable_is_not_driven_and_names_the_wheel(tmp_path):
-    from planner.tasks.work import TaskFailed
+    from planner.tasks.work import OVER_LAID_CABLE, TaskFailed
 
     # a cable laid across the line at x = 0.2 m: the rear wheels run over it whichever way the pass is driven
     run = lead_run(tmp_path, cable=[[0.2, -0.5], [0.2, 0.5]])
@@ -455,6 +456,7 @@ def test_a_backfill_pass_whose_wheels_would_cross_the_laid_cable_is_not_driven_a
         run.working_pass("backfill", LEAD_LINE, lambda path, direction: None, lambda run_, rec: {}, work="cable")
     msg = err.value.message
     assert msg.startswith("backfill pass 1: no way along the line: forward: wheel ") and "\n" not in msg
+    assert err.value.causes == {OVER_LAID_CABLE}  # what the cable task words its failure after
     ways = msg.split(": no way along the line: ")[1].split("; ")
     assert [w.split(":")[0] for w in ways] == ["forward", "reverse"]
     for way, heading in zip(ways, (0.0, math.pi)):

@@ -52,8 +52,8 @@ import numpy as np
 from dynamics.multipass import centre_poses_for, wheel_poses
 from planner.routes.keepout import KeepOut, distance_to_polyline
 from planner.targets import lateral_grid, one_side_target, pile_target
-from planner.tasks.work import (LEAD_STEP, PassRecord, TaskFailed, TaskRun, across, along_poses, arc_lengths, extend,
-                                offset, resample, right_normals, station_target)
+from planner.tasks.work import (LEAD_STEP, OVER_LAID_CABLE, PassRecord, TaskFailed, TaskRun, across, along_poses,
+                                arc_lengths, extend, offset, resample, right_normals, station_target)
 
 #: Smallest remaining depth / deficit a pass target asks for [m] (below it the trench model's blends
 #: are not accurate: docs/trench.md, smooth-variant limits).
@@ -352,7 +352,7 @@ def plan_cable_burial(run: TaskRun) -> dict:
         try:
             work("backfill", lines, fill_target_of(st, dist), backfill_measure)
         except TaskFailed as exc:
-            if "over the laid cable" in exc.message:
+            if OVER_LAID_CABLE in exc.causes:
                 exc.message = f"backfill: no backfill line keeps every wheel off the laid cable: {exc.message}"
                 exc.args = (exc.message,)
             raise

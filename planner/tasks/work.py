@@ -212,12 +212,21 @@ class PassRecord:
                    direction=data.get("direction", "forward"), timing=dict(data.get("timing", {})))
 
 
-class TaskFailed(Exception):
-    """A task that cannot be completed: ``status`` (infeasible, not-converged, ...) and a one-line message."""
+#: A :class:`TaskFailed` cause: some way of driving a pass was refused because a wheel would come over the laid
+#: cable's corridor (the cable task words its failure after it).
+OVER_LAID_CABLE = "over-laid-cable"
 
-    def __init__(self, status: str, message: str, details: dict | None = None):
+
+class TaskFailed(Exception):
+    """A task that cannot be completed: ``status`` (infeasible, not-converged, ...) and a one-line message.
+
+    ``causes``: what the failure came from, for the callers that word it (e.g. :data:`OVER_LAID_CABLE`).
+    """
+
+    def __init__(self, status: str, message: str, details: dict | None = None, causes=()):
         super().__init__(message)
         self.status, self.message, self.details = status, message, details or {}
+        self.causes = frozenset(causes)
 
 
 def resample(path, spacing: float) -> np.ndarray:
@@ -537,7 +546,7 @@ class TaskRun:
         if work is None:
             work = ("line", np.round(np.asarray(next(iter(lines.values())), dtype=float), 9).tobytes())
         label = f"{kind} pass {self.n_working + 1}"
-        candidates, reasons = [], []
+        candidates, reasons, causes = [], [], set()
         checker = self.checker()
         for direction, forward_order in lines.items():
             path = np.asarray(forward_order, dtype=float)[::-1 if direction == "reverse" else 1]
@@ -554,6 +563,8 @@ class TaskRun:
             why = self.stations_clear(poses, plain)
             if why is None and self.cable_route is not None:
                 why = self.stations_clear(poses, other, whose="over the laid cable")
+                if why is not None:
+                    causes.add(OVER_LAID_CABLE)
             if why is not None:
                 reasons.append(f"{direction}: {why}")
                 continue
@@ -565,7 +576,7 @@ class TaskRun:
             tier = int(bool(note_in))  # a direction with a full lead-in first
             candidates.append((tier, self._rs_distance(self.pose, pre), direction, path, poses, d_in, note_in, pre))
         if not candidates:
-            raise TaskFailed("infeasible", f"{label}: no way along the line: " + "; ".join(reasons))
+            raise TaskFailed("infeasible", f"{label}: no way along the line: " + "; ".join(reasons), causes=causes)
         candidates.sort(key=lambda c: c[:2])
         done = None
         # Work spent on directions not taken (a transit that failed; a transit planned and a pass carried out
