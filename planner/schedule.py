@@ -5,7 +5,8 @@ the NLP solves from them (:mod:`planner.nlp`), the exact-model back-off, the
 sharpness continuation against the exact grid search
 (:mod:`planner.grid_search`), and the classification of the outcome
 (:mod:`planner.verify`, and :mod:`planner.diagnosis` when there is no
-solution). Formulation, starts, back-off, continuation and the measured
+solution), after the schedule of a symmetric problem is given its canonical
+sign (:func:`canonical_sign`). Formulation, starts, back-off, continuation and the measured
 costs: docs/solver.md.
 
 Also re-exported here for scripts and notebooks: the objective re-evaluation
@@ -44,6 +45,15 @@ MAX_SHARPNESS = SHARPNESS_MAX
 #: The continuation stops at the first level that does not lower the best verified exact objective
 #: by at least this fraction (or whose IPOPT run fails).
 CONTINUATION_RTOL = 1e-3
+#: A schedule and its mirror image (beta_t -> -beta_t) are taken to score the same when their exact
+#: objectives agree to this fraction. A symmetric problem's two images differ by rounding only (testbed
+#: 3e-15, ~1e-13 at most seen); the asymmetric shipped specs by factors (polyline 7.9, cable-trench 39),
+#: and a mirror within 1e-9 would cost far less than IPOPT's own tolerance leaves undetermined (the
+#: regression goldens compare objectives to 1e-6).
+MIRROR_RTOL = 1e-9
+#: Slip angles within this [rad] of zero carry no sign (rounding of an unbroken symmetry, e.g. k10-rear's
+#: +-3e-15 deg); 1e-9 rad is far above rounding and far below anything a schedule resolves (1e-7 rad).
+BETA_ZERO = 1e-9
 
 
 class ScheduleSolver:
@@ -100,6 +110,7 @@ class ScheduleSolver:
                                                                                   exact_objective)
             more_runs += runs_g
             u = grid.u if source == "grid-search" else self.nlp.layout.schedule(best["x"])
+        u, best, report, exact_objective = canonical_sign(problem, self.nlp.layout, u, best, report, exact_objective)
         refinement = sum(r["iter"] for r in more_runs)
         stats = SolverStats(iterations=one_station + full + refinement, return_status=best["status"],
                             wall_time=time.perf_counter() - t0, objective=best["f"],
@@ -294,6 +305,48 @@ class ScheduleSolver:
         return verify(problem, *self.nlp.layout.schedule(x))
 
 
+def canonical_sign(problem: Problem, layout, u: np.ndarray, best: dict, report: VerificationReport,
+                   exact_objective: float):
+    """The schedule's mirror image (beta_t -> -beta_t) if it is an equal optimum of the other sign.
+
+    A target symmetric about the trench axis, dug by a layout that does not break the symmetry, has
+    two optima, beta and -beta, and rounding (so the machine) picks which one the solver reaches. The
+    reported sign is made canonical: non-negative, judged by the sum of beta_t over the stations (the
+    mean slip angle: stations at beta ~ 0 do not sway it), and where that is zero within BETA_ZERO per
+    station by the first station whose |beta_t| exceeds BETA_ZERO; a schedule with no such station is
+    its own mirror and is kept. Symmetry is checked, never assumed: the mirror must lie within the
+    slip-angle bounds, score the same exact objective to MIRROR_RTOL and pass (or fail) the exact
+    verification as the schedule does. Then the mirror is returned with its own verification and
+    exact objective, and ``best`` with the mirrored primal-dual point for the warm start: the beta_t
+    row of x, its bound multipliers and the multipliers of its rate rows (odd in beta_t) negated; the
+    per-station rows (traction, lateral margin, torques, load residuals) are even in beta_t on a
+    symmetric problem and keep theirs. One exact objective and one verification, only for a schedule
+    of negative sign.
+
+    Returns (u, best, report, exact_objective), the given ones when the mirror is not reported.
+    """
+    beta = np.asarray(u[1], dtype=float)
+    key = np.concatenate([[beta.sum() / len(beta)], beta])
+    signed = key[np.abs(key) > BETA_ZERO]
+    c = problem.constraints.slip_angle_t
+    if not (len(signed) and signed[0] < 0 and np.all((c.lo <= -beta) & (-beta <= c.hi))):
+        return u, best, report, exact_objective
+    mirror = np.vstack([u[0], -beta, u[2]])
+    f = schedule_objective(problem, *mirror, exact=True)["objective"]
+    if not abs(f - exact_objective) <= MIRROR_RTOL * abs(exact_objective):
+        return u, best, report, exact_objective
+    mirror_report = verify(problem, *mirror)
+    if mirror_report.passed != report.passed:
+        return u, best, report, exact_objective
+    n = layout.n
+    ix = layout.schedule(np.arange(len(best["x"])))[1]  # where beta_t sits in x (and lam_x)
+    x, lam_x, lam_g = (np.array(best[k], dtype=float) for k in ("x", "lam_x", "lam_g"))
+    x[ix], lam_x[ix] = -x[ix], -lam_x[ix]
+    rate = len(layout.rows) * n + np.arange(3 * (n - 1)).reshape(n - 1, 3).T[1]  # beta_t rate rows in g
+    lam_g[rate] = -lam_g[rate]
+    return mirror, dict(best, x=x, lam_x=lam_x, lam_g=lam_g), mirror_report, f
+
+
 def _at(run: dict, sharpness: float) -> dict:
     """Tag an NLP run with the sharpness of the NLP that made it."""
     run["sharpness"] = sharpness
@@ -350,6 +403,7 @@ def solve(problem: Problem, *, warm_start: WarmStart | None = None, progress: bo
     return ScheduleSolver(problem).solve(problem, warm_start=warm_start, progress=progress)
 
 
-__all__ = ["ScheduleSolver", "solve", "WarmStart", "StructureKey", "structure_key", "coarse_grid",
+__all__ = ["ScheduleSolver", "solve", "canonical_sign", "MIRROR_RTOL", "BETA_ZERO", "WarmStart", "StructureKey",
+           "structure_key", "coarse_grid",
            "grid_evaluation", "station_objective", "schedule_objective", "objective_terms_function", "station_penalty",
            "station_limits", "Z_SCALE", "BACKOFF_ROUNDS"]
