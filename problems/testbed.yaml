@@ -4,9 +4,10 @@
 # Flat, not pointed: at 15 mm sinkage the soil-flow model (reference reading, the default) makes no
 # pointed bottom at all (eqs. 5-7 as printed always exceed h0 there; the paper reading only with a
 # locked wheel, 14-15 mm deep), so a 12 mm pointed trench is out of its reach. The planner finds
-# s 0.33, beta 14 deg or -14 deg (the target is symmetric, and rounding, which differs between machines,
-# picks the sign): a 12.0 mm flat trench, 0.27 mm RMS error (paper reading: s 0.25, beta 10 deg,
-# 11.8 mm, 0.68 mm RMS; its best coarse-grid points lie at beta ~ +-85 deg, a poorer local minimum).
+# s 0.33, beta 14 deg (the target is symmetric, so -14 deg scores the same, and the planner reports the
+# non-negative sign whichever one rounding lets IPOPT reach): a 12.0 mm flat trench, 0.27 mm RMS error
+# (paper reading: s 0.25, beta 10 deg, 11.8 mm, 0.68 mm RMS; its best coarse-grid points lie at
+# beta ~ +-85 deg, a poorer local minimum).
 name: testbed
 soil: icra2019
 rover: k10-mini            # only its wheel matters here: the carriage carries and drives it

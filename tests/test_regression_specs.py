@@ -7,10 +7,9 @@ re-recorded for the sharpness continuation and the exact grid search (issue
 refactor must not change what any spec gives. Re-record only for an intended
 behaviour change:  ``python tests/test_regression_specs.py --record``.
 Every spec's schedule must also be no worse on the exact models than the best
-schedule of the exact grid search. A symmetric problem's schedule may come out
-as the recorded one's mirror image (beta -> -beta, chosen by rounding, which
-differs between machines; docs/solver.md, "Choices where the sources are
-silent"): accepted only where the two score the same on the exact models.
+schedule of the exact grid search. A symmetric problem's schedule is compared
+as recorded: the solver reports the mirror optimum of non-negative slip angle
+whichever one rounding lets it reach (planner.schedule.canonical_sign).
 """
 
 from __future__ import annotations
@@ -37,8 +36,6 @@ SCHEDULE_ATOL = 1e-5
 #: is not enforced s_d prices nothing but the tie-break and is not compared (0.019 against 0.114 on
 #: two machines for testbed, the same objective to 1e-12).
 DRIVING_SLIP_ATOL = 1e-3
-#: Relative tolerance within which a schedule and its mirror image (beta -> -beta) score the same.
-MIRROR_RTOL = 1e-9
 
 
 def _solve(path: Path) -> dict:
@@ -76,32 +73,13 @@ def test_spec_gives_the_recorded_result(path):
     for k in ("s_t", "beta_t_deg", "s_d"):
         assert len(got[k]) == len(want[k])
     np.testing.assert_allclose(got["s_t"], want["s_t"], rtol=0, atol=SCHEDULE_ATOL, err_msg="s_t")
+    np.testing.assert_allclose(got["beta_t_deg"], want["beta_t_deg"], rtol=0, atol=SCHEDULE_ATOL, err_msg="beta_t_deg")
     problem = load_problem(path)
-    beta = np.asarray(want["beta_t_deg"])
-    if _is_mirror(got["beta_t_deg"], beta) and _mirror_scores_the_same(problem, want):
-        beta = -beta  # a symmetric problem: rounding, which differs between machines, picks the sign
-    np.testing.assert_allclose(got["beta_t_deg"], beta, rtol=0, atol=SCHEDULE_ATOL, err_msg="beta_t_deg")
     if problem.constraints.enforce_traction:
         np.testing.assert_allclose(got["s_d"], want["s_d"], rtol=0, atol=DRIVING_SLIP_ATOL, err_msg="s_d")
     else:
         c = problem.constraints.slip_ratio_d
         assert all(c.lo - 1e-9 <= v <= c.hi + 1e-9 for v in got["s_d"])
-
-
-def _is_mirror(got_deg, want_deg) -> bool:
-    """True if ``got`` is ``want`` mirrored (beta -> -beta) and not ``want`` itself."""
-    got_deg, want_deg = np.asarray(got_deg), np.asarray(want_deg)
-    return (np.max(np.abs(got_deg + want_deg)) <= SCHEDULE_ATOL < np.max(np.abs(got_deg - want_deg)))
-
-
-def _mirror_scores_the_same(problem, want: dict) -> bool:
-    """The recorded schedule and its mirror image have the same exact objective (the problem is symmetric)."""
-    from planner.nlp import schedule_objective
-
-    s_t, s_d, beta = (np.asarray(want[k]) for k in ("s_t", "s_d", "beta_t_deg"))
-    f = schedule_objective(problem, s_t, np.radians(beta), s_d, exact=True)["objective"]
-    f_m = schedule_objective(problem, s_t, -np.radians(beta), s_d, exact=True)["objective"]
-    return abs(f_m - f) <= MIRROR_RTOL * abs(f)
 
 
 if __name__ == "__main__" and sys.argv[1:] == ["--record"]:
