@@ -48,12 +48,15 @@ def check_range(
     hi_open: bool = False,
     unit: str = "",
     scale: float = 1.0,
+    bounds: str = "",
 ) -> None:
     """Raise :class:`ParameterError` unless ``lo <= value <= hi``.
 
     ``scale`` converts the SI value to the printed unit (e.g. ``180/pi`` for
     degrees); the bounds are given in SI like ``value``. Non-finite values are
-    always rejected.
+    always rejected. ``bounds``: where a bound that depends on another field
+    comes from (printed after the range, e.g. "the lower bound is the wheel
+    diameter"), so the message says which field to change.
     """
     v = float(value)
 
@@ -69,6 +72,8 @@ def check_range(
     )
     if unit:
         allowed += f" {unit}"
+    if bounds:
+        allowed += f" ({bounds})"
     bad = v != v or v in (float("inf"), float("-inf"))
     if lo is not None:
         bad |= v < lo or (lo_open and v == lo)

@@ -296,12 +296,14 @@ class Rover:
 
     def __post_init__(self) -> None:
         check_range("rover.mass", self.mass, 0, 1e4, lo_open=True, unit="kg")
-        check_range("rover.wheelbase", self.wheelbase, self.wheel.diameter, 20.0, unit="m")
-        check_range("rover.track", self.track, self.wheel.width, 20.0, lo_open=True, unit="m")
+        check_range("rover.wheelbase", self.wheelbase, self.wheel.diameter, 20.0, unit="m",
+                    bounds="the lower bound is the wheel's diameter: front and rear wheels may not overlap")
+        check_range("rover.track", self.track, self.wheel.width, 20.0, lo_open=True, unit="m",
+                    bounds="the lower bound is the wheel's width")
         check_range("rover.cg_x", self.cg_x, -0.5 * self.wheelbase, 0.5 * self.wheelbase,
-                    lo_open=True, hi_open=True, unit="m")
+                    lo_open=True, hi_open=True, unit="m", bounds="within half the wheelbase of its middle")
         check_range("rover.pivot_x", self.pivot_x, -0.5 * self.wheelbase, 0.5 * self.wheelbase,
-                    lo_open=True, hi_open=True, unit="m")
+                    lo_open=True, hi_open=True, unit="m", bounds="within half the wheelbase of its middle")
         check_range("rover.pivot_height", self.pivot_height, 0, 10.0, lo_open=True, unit="m")
         check_range("rover.gravity", self.gravity, 0, 30.0, lo_open=True, unit="m/s^2")
 

@@ -1,5 +1,6 @@
 """Parameter objects: SI conversion of table values, validation naming the field and range."""
 
+import dataclasses
 import math
 import pickle
 
@@ -47,6 +48,16 @@ def test_impossible_values_name_field_and_range(make, field):
         make()
     msg = str(e.value)
     assert field in msg and "allowed" in msg and "\n" not in msg
+
+
+def test_a_bound_set_by_another_field_says_which():
+    rover = presets.rover("k10-mini")
+    big = Wheel(radius=0.5, width=rover.wheel.width)  # a 1 m wheel under a 0.3 m wheelbase
+    with pytest.raises(ParameterError) as e:
+        dataclasses.replace(rover, wheel=big)
+    msg = str(e.value)
+    assert msg.startswith("rover.wheelbase = ") and "allowed [1, 20] m (the lower bound is the wheel's diameter" in msg
+    assert "\n" not in msg
 
 
 def test_state_checks():
