@@ -276,8 +276,9 @@ def _check_names(base: Soil, names) -> tuple[str, ...]:
     for n in names:
         if n not in FIT_RANGES:
             raise CalibrationInputError(f"fit = '{n}' is unknown: allowed {', '.join(FIT_RANGES)}")
-    if len(set(names)) != len(names):
-        raise CalibrationInputError("fit lists a parameter twice")
+    twice = sorted({n for n in names if names.count(n) > 1})
+    if twice:
+        raise CalibrationInputError(f"fit lists {', '.join(twice)} twice: allowed each parameter once")
     return names
 
 
@@ -486,13 +487,17 @@ def not_improved_text(result: FitResult) -> str:
 
 
 def report_text(trials: Trials, wheel: Wheel, base: Soil, result: FitResult, settings: FitSettings,
-                cv_rows: list[dict] | None = None) -> str:
-    """The calibration report (markdown): parameters, RMS before/after, not-carried trials, starts, CV."""
+                cv_rows: list[dict] | None = None, base_label: str | None = None) -> str:
+    """The calibration report (markdown): parameters, RMS before/after, not-carried trials, starts, CV.
+
+    ``base_label``: what the base soil is called (default its name; the CLI gives its ``--soil``).
+    """
+    base_label = base_label or base.name
     before = result.base_prediction or predict(base, wheel, trials)
     after = result.prediction
     lines = [f"# Calibration of soil '{result.soil.name}' against {trials.source}", "",
              f"Wheel {wheel.name} (r {wheel.radius * 1e3:g} mm, b {wheel.width * 1e3:g} mm, h_g "
-             f"{wheel.grouser_height * 1e3:g} mm); base soil {base.name}; {len(trials)} trials. Weighted least "
+             f"{wheel.grouser_height * 1e3:g} mm); base soil {base_label}; {len(trials)} trials. Weighted least "
              f"squares: sigma_F {settings.sigma_force:g} N, sigma_z {settings.sigma_sinkage * 1e3:g} mm, load "
              f"sigma {settings.sigma_load:g} N; IPOPT on the smooth closed form (sharpness {settings.sharpness:g}), "
              f"{len(result.starts)} starts, best start chosen and everything below evaluated on the exact "
@@ -505,7 +510,7 @@ def report_text(trials: Trials, wheel: Wheel, base: Soil, result: FitResult, set
         lines.append(f"| {n} | {_fmt_value(n, getattr(base, n))} | {_fmt_value(n, getattr(result.soil, n))} "
                      f"| [{_fmt_value(n, r.lo)}, {_fmt_value(n, r.hi)}]{' log' if r.log else ''} |")
     lines += ["", "RMS error (model - measured) per slip angle and per driving (s >= 0) / braking:", "",
-              rms_table(rms_rows(trials, before), rms_rows(trials, after), (base.name, "fitted"))]
+              rms_table(rms_rows(trials, before), rms_rows(trials, after), (base_label, "fitted"))]
     for label, pred in (("base", before), ("fitted", after)):
         nc = not_carried_lines(trials, pred)
         lines.append(f"Trials the {label} model cannot carry: {len(nc)}" + (":" if nc else "."))
@@ -582,8 +587,13 @@ def plot_force_slip(trials: Trials, wheel: Wheel, soils: dict[str, Soil]):
 
 def calibrate_file(trials_path: str, wheel: Wheel, base: Soil, names, out: str, *,
                    settings: FitSettings = FitSettings(), cross_validation: bool = False,
-                   name: str | None = None, progress: bool | None = None) -> dict:
+                   name: str | None = None, progress: bool | None = None, base_label: str | None = None) -> dict:
     """The ``trenchplan calibrate`` job: fit, write the soil file, the report and the plots.
+
+    ``base_label``: what the report, the plots and the fitted soil's source call the base soil
+    (default its name). The CLI gives its ``--soil`` argument: a soil file named after the
+    preset it modifies would otherwise be called by the preset's name, and the recorded command
+    would not reproduce the fit.
 
     ``progress``: a progress bar over the fits (starts, and per left-out angle) on
     stderr with a line per start and per left-out angle; None: when stderr is a
@@ -610,7 +620,8 @@ def calibrate_file(trials_path: str, wheel: Wheel, base: Soil, names, out: str, 
     trials = load_trials(trials_path)
     names = _check_names(base, names)
     name = name or outp.stem
-    source = (f"trenchplan calibrate {trials_path} --wheel {wheel.name} --soil {base.name} "
+    base_label = base_label or base.name
+    source = (f"trenchplan calibrate {trials_path} --wheel {wheel.name} --soil {base_label} "
               f"--fit {','.join(names)}")
     import sys
 
@@ -628,14 +639,14 @@ def calibrate_file(trials_path: str, wheel: Wheel, base: Soil, names, out: str, 
         result = fit(trials, wheel, base, names, settings=settings, name=name, source=source, on_step=on_step)
         cv = (cross_validate(trials, wheel, base, names, settings=settings, on_step=on_step)
               if cross_validation else None)
-    report = report_text(trials, wheel, base, result, settings, cv)
+    report = report_text(trials, wheel, base, result, settings, cv, base_label)
     paths = {"report": atomic_write_text(places["report"], report)}
     import matplotlib.pyplot as plt
 
-    fig = plot_parity(trials, result.base_prediction, result.prediction, (base.name, name))
+    fig = plot_parity(trials, result.base_prediction, result.prediction, (base_label, name))
     paths["parity"] = atomic_savefig(fig, places["parity"])
     plt.close(fig)
-    fig = plot_force_slip(trials, wheel, {base.name: base, name: result.soil})
+    fig = plot_force_slip(trials, wheel, {base_label: base, name: result.soil})
     paths["force_slip"] = atomic_savefig(fig, places["force_slip"])
     plt.close(fig)
     paths["soil"] = write_soil_file(outp, result.soil, f"Soil fitted by {source}\n"

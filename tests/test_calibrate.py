@@ -107,6 +107,11 @@ def test_a_solution_past_the_exponent_limit_is_pulled_back_onto_it():
     assert v["sinkage_exponent"] == pytest.approx(2.8 - 0.74, abs=1e-8)
 
 
+def test_fit_names_the_parameter_listed_twice():
+    with pytest.raises(CalibrationInputError, match="fit lists k_phi twice: allowed each parameter once"):
+        fit(synthetic(soil("testbed-sand")), WHEEL, soil("testbed-sand"), ["k_phi", "c1", "k_phi"])
+
+
 def test_fit_rejects_unknown_parameter_names():
     with pytest.raises(CalibrationInputError, match="fit = 'colour' is unknown"):
         fit(synthetic(soil("testbed-sand")), WHEEL, soil("testbed-sand"), ["colour"])
@@ -179,6 +184,20 @@ def test_cli_calibrate_writes_soil_report_and_plots(tmp_path, capsys):
                  "--out", str(out)]) == 2
     assert "fit = 'nope' is unknown" in capsys.readouterr().err
     assert not math.isnan(fitted.k_phi)
+
+
+def test_cli_calibrate_from_a_soil_file_calls_the_base_by_the_file_and_records_a_command_that_reproduces(
+        tmp_path, capsys):
+    truth = soil("testbed-sand").replace(k_phi=5.0e6)
+    csv = write_csv(tmp_path / "t.csv", synthetic(truth, angles=(30,), slips=(-0.3, 0.6)))
+    base = tmp_path / "modified.yaml"
+    base.write_text("preset: testbed-sand\nk_phi: 4.0e6\n")  # keeps the preset's name
+    out = tmp_path / "fit.yaml"
+    assert main(["calibrate", str(csv), "--wheel", "k10-testbed", "--soil", str(base), "--fit", "k_phi",
+                 "--out", str(out), "--starts", "1"]) == 0
+    report = capsys.readouterr().out
+    assert f"base soil {base};" in report and "testbed-sand" not in report.split("| parameter |")[0]
+    assert f"--soil {base} --fit k_phi" in load_soil_file(out).source
 
 
 def test_cli_calibrate_progress_is_a_line_per_start_and_per_left_out_angle_on_stderr(tmp_path, capsys):

@@ -57,7 +57,7 @@ def run(args: argparse.Namespace) -> int:
     names = [n.strip() for n in args.fit.split(",") if n.strip()]
     out = calibrate_file(args.trials, wheel(args.wheel), soil_from_argument(args.soil), names, args.out,
                          settings=settings, cross_validation=args.cross_validate, name=args.name,
-                         progress=args.progress)
+                         progress=args.progress, base_label=args.soil)
     print(out["report"], end="")
     print(f"wrote {', '.join(str(p) for p in out['paths'].values())}")
     if not out["result"].improved:
