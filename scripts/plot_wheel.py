@@ -116,7 +116,7 @@ def describe(info: dict) -> str:
     betas = ", ".join(f"{b:g}" for b in BETAS_DEG)
     (fy_beta, fy_s) = info["fy_max_at"]
     return (f"Fx against s, by slip angle: {fx}. Locked (s = -1) Fx is {locked} N for beta = {betas} deg. "
-            f"Fy is {info['fy_beta0']:.1g} N at beta = 0 (largest |Fy|) and peaks at {info['fy_max']:.1f} N "
+            f"At beta = 0 |Fy| is at most {info['fy_beta0']:.1g} N; Fy peaks at {info['fy_max']:.1f} N "
             f"(beta = {fy_beta:g} deg, s = {fy_s:.2f}); the sinkage that carries the load spans "
             f"{info['sinkage_mm'][0]:.1f}-{info['sinkage_mm'][1]:.1f} mm. Closed form and reference differ "
             f"by at most {d['Fx']:.3f} N in Fx, {d['Fy']:.3f} N in Fy, {d['torque']:.4f} N m in torque and "
