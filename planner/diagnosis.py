@@ -89,7 +89,10 @@ def failure(problem: Problem, status: str, iterations: int, report: Verification
         return "not-converged", (f"IPOPT returned {status} on the smooth model although the exact grid "
                                  f"has feasible points (raise solver.sharpness or multistart); at its last point "
                                  f"{report.message()}")
-    return "not-converged", f"IPOPT returned {status} after {iterations} iterations; {report.message()}"
+    # the last run's count, not the solve's total (the summary's, over every start): say which, and the limit
+    runs = f"{iterations} iteration{'' if iterations == 1 else 's'} of its last run"
+    return "not-converged", (f"IPOPT returned {status} after {runs} (solver.max_iter = {problem.solver.max_iter}); "
+                             f"{report.message()}")
 
 
 __all__ = ["DIAGNOSIS_GRID", "precheck", "fine_grid", "station_limits", "station_limits_fine", "failure"]

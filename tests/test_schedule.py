@@ -199,7 +199,8 @@ def test_schedule_objective_is_the_nlp_objective(reachable):
 def test_an_iteration_limit_is_reported_as_not_converged_not_as_a_result():
     r = solve(base_problem(solver=SolverOptions(multistart=1, max_iter=2)))
     assert r.status == "not-converged" and not r.success
-    assert r.message.startswith("IPOPT returned Maximum_Iterations_Exceeded")
+    assert r.message.startswith("IPOPT returned Maximum_Iterations_Exceeded after 2 iterations of its last run "
+                                "(solver.max_iter = 2); ")
     assert r.stations and np.all(np.isfinite(r.column("traction_margin")))
 
 
