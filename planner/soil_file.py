@@ -85,6 +85,8 @@ def soil_from_argument(value: str) -> Soil:
         return SOILS[value]
     if value.endswith((".yaml", ".yml")) or Path(value).is_file():
         return load_soil_file(value)
+    if Path(value).is_dir():
+        raise SoilFileError(f"soil = '{value}' is a folder: allowed a preset name or a soil file (.yaml)")
     from dynamics.presets import soil
 
     return soil(value)  # raises UnknownPreset with the allowed names

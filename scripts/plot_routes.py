@@ -13,6 +13,7 @@ from __future__ import annotations
 import argparse
 import math
 import sys
+from pathlib import Path
 
 import numpy as np
 
@@ -39,7 +40,8 @@ def example():
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--out", default="docs/figures/routes_example.png")
+    # the repository's figure wherever the script is run from, as the other scripts do
+    ap.add_argument("--out", default=str(Path(__file__).resolve().parents[1] / "docs" / "figures" / "routes_example.png"))
     args = ap.parse_args(argv)
     site, keepout, start, goal = example()
     rover, soil = presets.rover("k10-mini"), presets.soil("toyoura")
