@@ -237,6 +237,13 @@ def rms_rows(trials: Trials, pred: dict) -> list[dict]:
 
 # -- the fit ------------------------------------------------------------------------------------
 
+#: The parameters ``testbed-calibrated`` fits (its source, and the README's calibrate command); the
+#: soil's strength and weight and n0 stay the authors' calibration (README, "Wheel model against the
+#: testbed trials").
+TESTBED_FIT = ("k_phi", "shear_modulus_x", "shear_modulus_y", "c1", "c2", "rebound_ratio", "exponent_driving",
+               "exponent_braking", "modulus_lateral", "grouser_thrust_fraction")
+
+
 @dataclass(frozen=True)
 class FitSettings:
     """Weights and solver settings of :func:`fit`."""

@@ -107,6 +107,15 @@ def test_a_solution_past_the_exponent_limit_is_pulled_back_onto_it():
     assert v["sinkage_exponent"] == pytest.approx(2.8 - 0.74, abs=1e-8)
 
 
+def test_the_testbed_fit_list_is_the_one_the_preset_and_the_readme_name():
+    from planner.calibrate import TESTBED_FIT
+
+    fit_list = ",".join(TESTBED_FIT)
+    assert f"--fit {fit_list}" in soil("testbed-calibrated").source.replace(",\n", ",")
+    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+    assert f"--fit {fit_list} " in readme
+
+
 def test_fit_names_the_parameter_listed_twice():
     with pytest.raises(CalibrationInputError, match="fit lists k_phi twice: allowed each parameter once"):
         fit(synthetic(soil("testbed-sand")), WHEEL, soil("testbed-sand"), ["k_phi", "c1", "k_phi"])
