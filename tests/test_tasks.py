@@ -327,6 +327,11 @@ def test_the_shipped_ramp_reaches_its_target(tmp_path):
     ({"routes": {"reverse_cost": 0.5}}, "routes.reverse_cost = 0.5: allowed [1, 100]"),
     ({"cable": {"trench_width": 0.005}}, "cable.trench_width = 0.005: allowed (cable.diameter, 1] m"),
     ({"cable": {"route": [[0, 0], [2.5, 0]]}}, "cable.route[1] = [2.5, 0]: allowed inside the site"),
+    # a route that crosses itself, and one that doubles back beside itself: the wheels would run in its trench
+    ({"cable": {"route": [[0, 0], [1.2, 0], [0.6, 0.6], [0.6, -0.5]]}},
+     "cable.route comes within 0.000 m of itself at [0.600, 0.000] and [0.600, 0.000] m"),
+    ({"cable": {"route": [[0, 0], [1.2, 0], [1.2, 0.3], [0, 0.3]]}},
+     "0.00 and 2.70 m along it): allowed a route whose parts more than 0.80 m apart along it stay 0.40 m apart"),
 ])
 def test_bad_task_specs_are_one_line_errors_naming_the_field(tmp_path, change, expected):
     spec = short_task(tmp_path, **change)

@@ -27,6 +27,8 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Literal
 
+import numpy as np
+
 from pydantic import field_validator, model_validator
 from pydantic_core import PydanticCustomError
 
@@ -254,6 +256,39 @@ def _inside_site(spec: "_TaskBase", points, path: str) -> None:
                             f"x [{xl:g}, {xh:g}] m, y [{yl:g}, {yh:g}] m", f"{path}[{i}]")
 
 
+def _route_clear_of_itself(spec: "_TaskBase", points, reach: float, path: str) -> None:
+    """A SpecError naming ``path`` where the route comes within ``reach`` [m] of itself farther along it.
+
+    Two points of the route more than 2 ``reach`` apart along it but within ``reach`` of each other
+    in the plane (a route that crosses itself, or doubles back beside itself) would put the rover's
+    wheels in its own trench there: the passes' own work is judged by work, not by place
+    (planner.tasks.work, Own work). The route is sampled every ``reach / 8`` along its length.
+    """
+    from planner.tasks.work import arc_lengths  # work imports this module: here, not at the top
+
+    p = np.asarray(points, dtype=float)
+    arcs = arc_lengths(p)
+    n = max(2, int(np.ceil(arcs[-1] / (reach / 8))) + 1)
+    t = np.linspace(0.0, arcs[-1], n)
+    q = np.column_stack([np.interp(t, arcs, p[:, 0]), np.interp(t, arcs, p[:, 1])])
+    best = (np.inf, 0, 0)
+    for k in range(0, n, 512):  # in blocks of rows: a long route must not ask for an n x n matrix at once
+        d = np.hypot(q[k:k + 512, None, 0] - q[None, :, 0], q[k:k + 512, None, 1] - q[None, :, 1])
+        d = np.where(np.abs(t[k:k + 512, None] - t[None, :]) > 2 * reach, d, np.inf)
+        i, j = np.unravel_index(int(np.argmin(d)), d.shape)  # the closest such pair of the block
+        if d[i, j] < best[0]:
+            best = (float(d[i, j]), k + i, j)
+    dist, i, j = best
+    if dist < reach:
+        i, j = min(i, j), max(i, j)
+        at = [", ".join(f"{v:.3f}".replace("-0.000", "0.000") for v in q[k]) for k in (i, j)]
+        raise SpecError(f"{spec._source}: {path} comes within {dist:.3f} m of itself at "
+                        f"[{at[0]}] and [{at[1]}] m ({t[i]:.2f} and "
+                        f"{t[j]:.2f} m along it): allowed a route whose parts more than {2 * reach:.2f} m apart "
+                        f"along it stay {reach:.2f} m apart (the rover's track, a wheel's width and the trench's: "
+                        f"its wheels would run in its own trench)", path)
+
+
 class CableBurialSpec(_TaskBase):
     """``task: cable_burial``: dig along the route, lay the cable, backfill it under the cover."""
 
@@ -268,6 +303,8 @@ class CableBurialSpec(_TaskBase):
         if not width > c.diameter:
             raise SpecError(f"{self._source}: cable.trench_width = {width:g}: allowed (cable.diameter, 1] m "
                             f"(the cable must fit)", "cable.trench_width")
+        rover = common["rover"]
+        _route_clear_of_itself(self, c.route, rover.track + rover.wheel.width + width, "cable.route")
         cable = CableTask(route=tuple(map(tuple, c.route)), diameter=c.diameter, cover=c.cover,
                           pile_side=c.pile_side, trench_width=width, depth_margin=c.depth_margin,
                           corridor_half_width=(c.corridor_half_width if c.corridor_half_width is not None

@@ -59,9 +59,10 @@ reverse: ..."; "backfill pass 4: no way along the line: forward: wheel
 front-right enters the cable corridor, over the laid cable, with the rover at
 ..."); the other direction is tried. A cable's backfill lines are laid out so
 that no wheel comes there (:func:`planner.tasks.cable.backfill_offsets`).
-Own work is by work, not by place: a line that meets its own work elsewhere (a
-cable route that crosses itself or doubles back within a track width) drives
-through it.
+Own work is by work, not by place, so a line that met its own work elsewhere
+would drive through it: a cable route that crosses itself or comes back beside
+itself within the rover's reach (its track, a wheel's width and the trench's)
+is refused when the spec is read (planner.tasks.spec).
 
 Leads. At every pose of a lead no wheel may meet (with the transit checker's
 conservative lookup) a trench or pile node that is not the pass's own, nor the
