@@ -262,15 +262,12 @@ def _route_clear_of_itself(spec: "_TaskBase", points, reach: float, path: str) -
     Two points of the route more than 2 ``reach`` apart along it but within ``reach`` of each other
     in the plane (a route that crosses itself, or doubles back beside itself) would put the rover's
     wheels in its own trench there: the passes' own work is judged by work, not by place
-    (planner.tasks.work, Own work). The route is sampled every ``reach / 8`` along its length.
+    (planner.tasks.work, Own work). The route is sampled at most ``reach / 8`` apart along its length.
     """
-    from planner.tasks.work import arc_lengths  # work imports this module: here, not at the top
+    from planner.tasks.work import arc_lengths, resample  # work imports this module: here, not at the top
 
-    p = np.asarray(points, dtype=float)
-    arcs = arc_lengths(p)
-    n = max(2, int(np.ceil(arcs[-1] / (reach / 8))) + 1)
-    t = np.linspace(0.0, arcs[-1], n)
-    q = np.column_stack([np.interp(t, arcs, p[:, 0]), np.interp(t, arcs, p[:, 1])])
+    q = resample(points, reach / 8)
+    t, n = arc_lengths(q), len(q)
     best = (np.inf, 0, 0)
     for k in range(0, n, 512):  # in blocks of rows: a long route must not ask for an n x n matrix at once
         d = np.hypot(q[k:k + 512, None, 0] - q[None, :, 0], q[k:k + 512, None, 1] - q[None, :, 1])
