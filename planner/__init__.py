@@ -2,3 +2,7 @@
 
 Uses :mod:`dynamics`; :mod:`dynamics` never imports :mod:`planner`.
 """
+
+from ._version import __version__
+
+__all__ = ["__version__"]

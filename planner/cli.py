@@ -19,6 +19,7 @@ import re
 import sys
 
 from dynamics.errors import InputError
+from planner import __version__
 from planner.commands.common import UsageError
 from planner.interrupts import Interrupted, handle_interrupts, pending as pending_interrupt
 
@@ -67,8 +68,24 @@ class _Parser(argparse.ArgumentParser):
         raise UsageError(f"{self.prog}: {message}")
 
 
+#: The top-level ``--help``'s epilog: two examples and the exit statuses.
+EPILOG = """examples:
+  trenchplan solve problems/depth-ramp.yaml --out out/depth-ramp     # one trench, result.json + plots
+  trenchplan solve problems/cable-burial.yaml --out out/cable-burial # a multi-pass cable burial
+
+exit statuses:
+""" + "\n".join(f"  {code:>3}  {meaning}" for code, meaning in EXIT_STATUSES.items()) + """
+
+`trenchplan COMMAND --help` for each command's options."""
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(prog="trenchplan", description=__doc__.splitlines()[0])
+    parser = _Parser(prog="trenchplan", formatter_class=argparse.RawDescriptionHelpFormatter,
+                     description="Plan wheel-based trenching with a planetary rover: optimal (slip ratio, slip angle)\n"
+                     "schedules verified on the exact terramechanics, multi-pass cable burial and ramps,\n"
+                     "batches and soil calibration.",
+                     epilog=EPILOG)
+    parser.add_argument("--version", action="version", version=f"trenchplan {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     for name, help_text in COMMANDS.items():
         p = sub.add_parser(name, help=help_text, description=help_text)
