@@ -34,6 +34,11 @@ MAX_SINKAGE_FRACTION = 0.999
 #: Smallest theta_m - theta_2 [rad] (guards the equivalent-angle map when c1 = 0).
 MIN_REAR_SPAN = 1e-6
 
+#: h_s [m], the grouser height from which a grouser reaches through the shear band at the rim
+#: (:func:`grouser_engagement`): a shear band in sand is about ten grain diameters thick
+#: (Roscoe, Geotechnique 20(2), 1970), at most 3 mm for fine sands (grains up to 0.3 mm).
+GROUSER_ENGAGEMENT_HEIGHT = 3e-3
+
 
 @dataclass(frozen=True)
 class Contact:
@@ -59,6 +64,9 @@ class Contact:
         otherwise (:func:`dynamics.stress.shear_displacement`).
     abs_sin_slip_angle : expr
         |sin beta| [-] (:func:`abs_sin`, smooth in the smooth variant).
+    thrust_fraction : float or expr
+        chi e(h_g) [-], the grousers' thrust fraction along the heading on this
+        wheel (:func:`grouser_thrust_fraction`; 0: no grouser thrust).
     """
 
     sinkage: object
@@ -71,11 +79,47 @@ class Contact:
     exponent: object
     crossing_length: float = 0.0
     abs_sin_slip_angle: object = 0.0
+    thrust_fraction: object = 0.0
 
 
 def shear_radius(wheel: Wheel) -> float:
     """R = r + h_g [m]: grouser tips shear the soil (docs/references.md, "With grousers")."""
     return wheel.radius + wheel.grouser_height
+
+
+def grouser_engagement(wheel: Wheel) -> float:
+    """e(h_g) = 1 - (1 - min(h_g / h_s, 1))^3 [-]: how far the grousers lock the soil between them.
+
+    The grouser thrust (:func:`grouser_thrust_fraction`) needs the soil between
+    the grousers held along the heading, so that the rim moves it and the soil
+    shears at the tips. A grouser at least h_s = :data:`GROUSER_ENGAGEMENT_HEIGHT`
+    tall reaches through the shear band that forms at the rim (e = 1: every
+    shipped grouser, 5 mm); a shorter one lies inside the band, which shears
+    around it, and a smooth rim (h_g = 0) holds nothing (e = 0). Between, e grows
+    from 0 with the slope 3 / h_s and meets 1 with zero first and second
+    derivatives: continuous at h_g = 0 and C2 in h_g, the same in both variants
+    (h_g is a parameter). docs/wheel.md, "Terms that need grousers".
+    """
+    t = min(wheel.grouser_height / GROUSER_ENGAGEMENT_HEIGHT, 1.0)
+    return 1.0 - (1.0 - t) ** 3
+
+
+def grouser_thrust_fraction(soil: Soil, wheel: Wheel):
+    """chi e(h_g) [-]: the soil's grouser thrust fraction as this wheel's grousers carry it.
+
+    ``soil.grouser_thrust_fraction`` chi is the fraction a fully engaged grouser
+    carries (:func:`dynamics.stress.resultant_fractions`); e is
+    :func:`grouser_engagement`. chi itself where e = 1 and the float 0 where
+    e = 0 (a smooth rim, whatever chi: also while chi is a casadi symbol), so
+    neither end changes an expression.
+    """
+    e = grouser_engagement(wheel)
+    chi = soil.grouser_thrust_fraction
+    if e == 1.0:
+        return chi
+    if e == 0.0:
+        return 0.0
+    return chi * e
 
 
 def _acos_one_minus(scale: float, sinkage, radius: float):
@@ -202,4 +246,5 @@ def contact(soil: Soil, wheel: Wheel, sinkage, slip_ratio, slip_angle, ops: Ops)
         exponent=sinkage_exponent(soil, slip_ratio, slip_angle, ops),
         crossing_length=wheel.width if soil.side_crossing else 0.0,
         abs_sin_slip_angle=abs_sin(slip_angle, ops),
+        thrust_fraction=grouser_thrust_fraction(soil, wheel),
     )

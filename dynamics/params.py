@@ -77,11 +77,13 @@ class Soil:
         independent directions) for the published presets.
     grouser_thrust_fraction : float
         chi, with ``shear_resultant``: the grousers carry a fraction
-        chi cos(beta) of the shear along the heading on the heading
+        chi e cos(beta) of the shear along the heading on the heading
         displacement alone (Janosi-Hanamoto on j_x, as Ishigami 2007), the
         rest on the resultant curve; the lateral shear stays on the resultant [-]
         (docs/wheel.md, "Grouser thrust along the heading";
-        :func:`dynamics.stress.shear_stresses`). 0 unless a preset sets it;
+        :func:`dynamics.stress.shear_stresses`). e is the wheel's grouser
+        engagement (:func:`dynamics.contact.grouser_engagement`): 1 for grousers
+        of 3 mm or more, 0 for a smooth rim. 0 unless a preset sets it;
         without ``shear_resultant`` the heading shear is on j_x alone anyway
         and it is not used.
     sideways_contact : bool
@@ -209,7 +211,7 @@ class Soil:
 
 @dataclass(frozen=True)
 class Wheel:
-    """Rigid grousered wheel.
+    """Rigid wheel, grousered or smooth (``grouser_height`` 0).
 
     Attributes
     ----------
@@ -218,7 +220,8 @@ class Wheel:
     width : float
         b [m].
     grouser_height : float
-        h_g [m].
+        h_g [m]; every grouser term vanishes continuously as h_g -> 0
+        (docs/wheel.md, "Terms that need grousers").
     grouser_tip_ratio : float
         mu, the fraction of the rim area covered by grouser tips [-].
     grouser_fill : float

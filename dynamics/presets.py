@@ -64,6 +64,14 @@ Wheels
     The seed paper's authors' testbed wheel (header of
     ``data/wheel_testbed_trials.csv`` and shared notes): r 58 mm to the rim,
     b 50 mm, h_g 5 mm, mu 0.1, zeta 0.2.
+``k10-testbed-smooth``
+    The same testbed wheel without grousers, as in the seed paper's authors'
+    rover parameters (robomechanics/3d-terramechanics, the repository cited in
+    the header of ``data/wheel_testbed_trials.csv``): r 58 mm, b 50 mm, h_g 0,
+    tip ratio mu 1 (the whole rim is the contact surface). zeta 0: no grousers
+    to fill (eq. 3 of the seed paper carries no soil at h_g = 0 whatever zeta;
+    the paper observes that smooth wheels carry some, which it does not model).
+    Every grouser term is off on it (docs/wheel.md, "Terms that need grousers").
 
 Rovers
 ------
@@ -140,6 +148,12 @@ WHEELS: dict[str, Wheel] = {
         radius=0.058, width=0.050, grouser_height=0.005, grouser_tip_ratio=0.1,
         grouser_fill=0.2, name="k10-testbed",
         source="the seed paper's authors' testbed wheel, header of data/wheel_testbed_trials.csv",
+    ),
+    "k10-testbed-smooth": Wheel(
+        radius=0.058, width=0.050, grouser_height=0.0, grouser_tip_ratio=1.0,
+        grouser_fill=0.0, name="k10-testbed-smooth",
+        source="the seed paper's authors' testbed wheel without grousers, their rover parameters "
+        "(robomechanics/3d-terramechanics, cited in the header of data/wheel_testbed_trials.csv)",
     ),
 }
 

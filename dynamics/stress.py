@@ -33,8 +33,10 @@ Conventions (decided for the package, stated once here)
   and within w / (2 K) relative of the exact form everywhere.
 * With ``soil.shear_resultant`` the two directions share one curve on the
   resultant of the scaled displacements (:func:`resultant_fractions`); with
-  ``soil.grouser_thrust_fraction`` chi > 0 as well, a fraction chi cos(beta) of
-  the shear along the heading is mobilised on j_x alone (the grousers' thrust).
+  ``soil.grouser_thrust_fraction`` chi > 0 as well, a fraction chi e cos(beta) of
+  the shear along the heading is mobilised on j_x alone (the grousers' thrust;
+  e = :func:`dynamics.contact.grouser_engagement`, 1 for grousers of 3 mm or
+  more, 0 for a smooth rim).
 """
 
 from __future__ import annotations
@@ -265,11 +267,12 @@ def resultant_fractions(soil: Soil, c: Contact, theta, jx, jy, ops: Ops):
     Each element across the width (the crossing-time limit, :func:`heading_mobilisation`)
     has its own j_x and the common j_y; the fractions are their mean across the width.
     With ``soil.grouser_thrust_fraction`` chi each element's heading fraction is
-    g f(j_x) + (1 - g) f_x(resultant), g = chi cos(beta) (:func:`shear_stresses`),
-    in the same pass over the elements.
+    g f(j_x) + (1 - g) f_x(resultant), g = chi e cos(beta) (:func:`shear_stresses`;
+    chi e = ``Contact.thrust_fraction``, 0 on a smooth rim), in the same pass over
+    the elements.
     """
     kx, ky = soil.shear_modulus_x, soil.shear_modulus_y
-    chi = soil.grouser_thrust_fraction
+    chi = c.thrust_fraction  # chi e(h_g): nothing on a smooth rim
     thrust = not (_is_number(chi) and chi == 0)  # a casadi symbol while it is fitted
     if c.crossing_length == 0 and not thrust:
         return resultant_mobilisation(jx / kx, jy / ky, ops)
@@ -290,8 +293,9 @@ def shear_stresses(soil: Soil, c: Contact, theta, sigma, ops: Ops):
     Fractions of the limit c + sigma tan(phi): each direction on its own curve
     (Ishigami 2007), or with ``shear_resultant`` on the resultant curve
     (:func:`resultant_fractions`). With ``grouser_thrust_fraction`` chi as
-    well, the heading fraction is g f_x(j_x) + (1 - g) f_x(resultant), g = chi
-    cos(beta) (docs/wheel.md, "Grouser thrust along the heading"): the grousers,
+    well, the heading fraction is g f_x(j_x) + (1 - g) f_x(resultant), g = chi e
+    cos(beta) (docs/wheel.md, "Grouser thrust along the heading"; e the grousers'
+    engagement, :func:`dynamics.contact.grouser_engagement`): the grousers,
     plates across the rim, push the soil along the heading by passive
     resistance, mobilised by the heading displacement whatever the soil does
     sideways, in proportion to the travel's component across them (cos beta);
