@@ -77,24 +77,41 @@ import csv
 import hashlib
 import io
 import json
+import logging
 import math
+import multiprocessing
 import os
 import re
 import shutil
+import signal
+import socket
 import sys
 import tempfile
 import threading
 import time
 import traceback
+import uuid
 from collections import OrderedDict, deque
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Callable, Iterable
 
+from pebble import ProcessExpired, ProcessPool
+from pebble.common import process_exit
+from tqdm import tqdm
+
 from dynamics.errors import InputError
-from planner.interrupts import Interrupted, check as check_interrupt, deferred
+from planner import run
+from planner.batch_plots import write_summary_plots
+from planner.errors import BatchError, SpecError
+from planner.interrupts import Interrupted, check as check_interrupt, deferred, handle_interrupts
 from planner.io import atomic_write_json, atomic_write_text, check_output_dir, remove_file
-from planner.spec import SpecError
+from planner.log import level as log_level, worker_to_stderr
+from planner.problem import Problem
+from planner.schedule import ScheduleSolver, structure_key
+from planner.spec_loader import leading_comment, read_spec_text, read_yaml_text
+from planner.sweep import dump_point, expand_sweep, is_sweep
+from planner.tasks.result import TaskResult
 
 #: Per-problem record written last into DIR/<name>/ (the "done" marker).
 RECORD = "batch.json"
@@ -120,10 +137,6 @@ UNFINISHED = ("error", "timeout")
 #: Summary columns before the sweep's grid values (units in the names).
 COLUMNS = ("name", "status", "objective", "depth_error_mm", "min_traction_margin_N", "iterations",
            "wall_time_s", "solve_time_s", "target_depth_mm", "achieved_depth_mm", "solver_built", "message")
-
-
-class BatchError(InputError):
-    """Bad batch input (no spec found, a missing path, Dask not installed): one line, exit status 2."""
 
 
 @dataclass(frozen=True)
@@ -155,9 +168,6 @@ def collect(inputs: Iterable[str | Path], out_dir: str | Path) -> list[Job]:
     recursive). A missing path raises :class:`BatchError`; a file that is not a
     valid spec becomes a job that fails with the spec's one-line error.
     """
-    from planner.spec_loader import read_spec_text, read_yaml_text
-    from planner.sweep import dump_point, expand_sweep, is_sweep
-
     out = Path(out_dir)
     files: list[Path] = []
     for item in inputs:
@@ -191,7 +201,7 @@ def collect(inputs: Iterable[str | Path], out_dir: str | Path) -> list[Job]:
             continue
         if not is_sweep(data):
             name = unique(f.stem)
-            jobs.append(Job(name, str(f), str(out / name), _sha(text), group=_group(f)))
+            jobs.append(Job(name, str(f), str(out / name), _sha(text), **_group(data, text, f)))
             continue
         try:
             sweep = expand_sweep(data, str(f))
@@ -206,7 +216,7 @@ def collect(inputs: Iterable[str | Path], out_dir: str | Path) -> list[Job]:
             if not (spec_path.is_file() and spec_path.read_text() == text):
                 atomic_write_text(spec_path, text)
             jobs.append(Job(name, str(spec_path), str(out / name), _sha(text), dict(point.values),
-                            sweep.name, _group(spec_path)))
+                            sweep.name, **_group(read_yaml_text(text, str(spec_path)), text, spec_path)))
     return jobs
 
 
@@ -214,15 +224,17 @@ def _sha(text: str) -> str:
     return hashlib.sha1(text.encode()).hexdigest()
 
 
-def _group(path: Path) -> str:
-    """The structure tag of a single-pass spec ('' if it does not load: it fails in its worker)."""
-    try:
-        from planner.schedule import structure_key
-        from planner.spec import load_problem
+def _group(data, text: str, path: Path) -> dict:
+    """A spec's ``group`` (the structure tag of a single-pass problem; '' for a task) or its ``error``.
 
-        return structure_key(load_problem(path)).tag
-    except Exception:  # noqa: BLE001 - any spec the planner cannot read alone is ordered last
-        return ""
+    The spec is read here once (:func:`planner.run.from_data`); one that does not load is a
+    job whose worker records the one-line reason, ordered last.
+    """
+    try:
+        planned = run.from_data(data, str(path), leading_comment(text))
+    except Exception as exc:  # noqa: BLE001 - a spec the planner cannot read is that problem's error, not the batch's
+        return {"error": _one_line(exc)}
+    return {"group": structure_key(planned).tag if isinstance(planned, Problem) else ""}
 
 
 # ---------------------------------------------------------------- the worker side
@@ -243,8 +255,6 @@ def cached_solve(problem, progress: bool = False, *, warm_start: bool = False):
     this worker starts the solve (:class:`planner.schedule.ScheduleSolver` falls
     back to its multi-start if that run fails). Sets ``_local.built`` for the record.
     """
-    from planner.schedule import ScheduleSolver, structure_key
-
     solvers, warm = _cache()
     key = structure_key(problem)
     solver = solvers.get(key)
@@ -261,11 +271,14 @@ def cached_solve(problem, progress: bool = False, *, warm_start: bool = False):
     return result
 
 
-def warm_worker() -> None:
-    """Import the solver in a new worker process, so a problem's timeout does not count the imports."""
+def warm_worker(log_level: int = logging.WARNING) -> None:
+    """Set up a new worker process: one thread per solve, the batch's log level on stderr.
+
+    Run as the process's initializer: unpickling it imports this module and with it the
+    solver, so a problem's timeout does not count the imports.
+    """
     os.environ["OMP_NUM_THREADS"] = "1"
-    import planner.output  # noqa: F401
-    import planner.schedule  # noqa: F401
+    worker_to_stderr(log_level)
 
 
 def in_pool_worker(fn: Callable, *args):
@@ -278,17 +291,11 @@ def in_pool_worker(fn: Callable, *args):
     pool's own handler ends the process as before; SIGINT stays the batch
     process's to handle.
     """
-    import signal
-
-    from planner.interrupts import handle_interrupts
-
     try:
         with handle_interrupts((signal.SIGTERM,)):
             return fn(*args)
     except Interrupted as exc:
-        from pebble.common import process_exit  # the pool's own exit (multiprocessing's clean-up first)
-
-        process_exit(exc.exit_status)
+        process_exit(exc.exit_status)  # the pool's own exit (multiprocessing's clean-up first)
         raise  # not reached
 
 
@@ -481,23 +488,17 @@ def _discarded(job: Job) -> dict:
 def solve_spec(job: Job, *, plots: bool = False, warm_start: bool = False) -> dict:
     """The worker's one entry for a spec; returns the problem's record.
 
-    A spec goes to :func:`planner.output.solve_spec_file` with :func:`cached_solve`,
-    the call ``trenchplan solve`` makes for it; a ``task:`` spec to
-    :func:`planner.tasks.solve_task_file` (its record has the status, message and
-    wall time; the per-station numbers are those of single-pass problems).
+    The spec goes to :func:`planner.run.solve_file`, the call ``trenchplan solve`` makes,
+    a single-pass one with :func:`cached_solve`; a ``task:`` spec's record has the status,
+    message and wall time (the per-station numbers are those of single-pass problems).
     """
-    from planner.output import solve_spec_file
-    from planner.tasks import is_task_file, solve_task_file
-
-    if is_task_file(job.spec):
-        task_result, _paths = solve_task_file(job.spec, job.out, plots=plots)
-        rec = failure_record(job, task_result.status, task_result.message)
-        rec["solve_time_s"] = sum(task_result.totals.get("planning_time", {}).values())
-        return rec
-
-    result, _paths = solve_spec_file(
+    result, _paths = run.solve_file(
         job.spec, job.out, plots=plots,
         solve=lambda problem, progress=False: cached_solve(problem, progress, warm_start=warm_start))
+    if isinstance(result, TaskResult):
+        rec = failure_record(job, result.status, result.message)
+        rec["solve_time_s"] = sum(result.totals.get("planning_time", {}).values())
+        return rec
     return result_record(job, result)
 
 
@@ -603,13 +604,10 @@ def run_local(jobs: list[Job], done: Callable[[dict], None], *, workers: int, ti
     replaces a worker after that many problems (1 = a fresh process per problem,
     the benchmark's "no reuse" baseline).
     """
-    import multiprocessing
-
-    from pebble import ProcessExpired, ProcessPool
-
     ctx = multiprocessing.get_context("spawn")
     with _single_threaded_children():
-        pools = [ProcessPool(max_workers=1, max_tasks=max_tasks, initializer=warm_worker, context=ctx)
+        pools = [ProcessPool(max_workers=1, max_tasks=max_tasks, initializer=warm_worker, initargs=(log_level(),),
+                             context=ctx)
                  for _ in range(workers)]
     lanes = Lanes(jobs, workers)
     active: dict = {}  # future -> (lane, job)
@@ -675,8 +673,6 @@ def run_lock(out: Path):
     that is no longer alive is taken over; one from another host (a shared file
     system) is not judged: the line says to remove it if that run is gone.
     """
-    import socket
-
     out.mkdir(parents=True, exist_ok=True)
     path = out / LOCK_FILE
     me = f"{socket.gethostname()} {os.getpid()}"
@@ -725,8 +721,6 @@ def check_scheduler(scheduler: str, timeout: float = 10.0) -> None:
     a bare host has no port) and a TCP connection to it must open within ``timeout``
     seconds. Only the socket is tried; the Dask handshake is the client's (:func:`dask_client`).
     """
-    import socket
-
     from distributed.comm import get_address_host_port, parse_address
 
     try:
@@ -752,8 +746,6 @@ def dask_client(scheduler: str | None = None, *, workers: int = 2):
     if not dask_available():
         raise BatchError("trenchplan batch: --scheduler / --dask-local need dask[distributed]: "
                          "pip install 'trenchplan[dask]'")
-    import logging
-
     from distributed import Client, LocalCluster
 
     if scheduler is None:
@@ -795,15 +787,13 @@ def run_dask(jobs: list[Job], done: Callable[[dict], None], client, *, owned: bo
     recorded, and may finish in between: either way one writer wins. An
     interrupted run removes the tokens of its problems in flight likewise.
     """
-    import uuid
-
     from distributed import wait
 
     def lane_workers() -> list[str]:
         info = client.scheduler_info(n_workers=-1)["workers"]
         return [addr for addr in sorted(info) for _ in range(max(int(info[addr].get("nthreads", 1)), 1))]
 
-    client.register_plugin(_warm_plugin_class()(), name="trenchplan-warm-worker")
+    client.register_plugin(_warm_plugin_class()(log_level()), name="trenchplan-warm-worker")
     addrs = lane_workers()
     if not addrs:
         raise BatchError("trenchplan batch: the Dask cluster has no workers")
@@ -884,10 +874,13 @@ def _warm_plugin_class():
     from distributed.diagnostics.plugin import WorkerPlugin
 
     class WarmWorker(WorkerPlugin):
-        """Imports the solver on every worker, including those started after a timeout."""
+        """Sets up every worker (:func:`warm_worker`), including those started after a timeout."""
+
+        def __init__(self, level: int):
+            self.level = level
 
         def setup(self, worker):
-            warm_worker()
+            warm_worker(self.level)
 
     return WarmWorker
 
@@ -982,8 +975,6 @@ def run_batch(inputs: Iterable[str | Path], out_dir: str | Path, *, workers: int
         clear_stale_attempts(jobs)
         n_workers = min(workers or os.cpu_count() or 1, max(len(todo), 1))  # no idle workers
         show = sys.stderr.isatty() if progress is None else progress
-        from tqdm import tqdm
-
         bar = tqdm(total=len(jobs), initial=skipped, disable=not show, unit="problem", file=sys.stderr,
                    dynamic_ncols=True)
 
@@ -1044,8 +1035,6 @@ def write_summary(records: list[dict], out_dir: str | Path, *, plots: bool = Tru
     out = Path(out_dir)
     paths = {SUMMARY_CSV: atomic_write_text(out / SUMMARY_CSV, summary_csv(records))}
     if plots and records:
-        from planner.batch_plots import write_summary_plots
-
         paths.update(write_summary_plots(records, out))
     return paths
 

@@ -37,17 +37,13 @@ import casadi as ca
 import numpy as np
 
 from dynamics.branching import EXACT, Ops
-from dynamics.errors import InputError
 from dynamics.params import DEG, MAX_EXPONENT, Soil, Wheel
 from dynamics.wheel import evaluate_wheel
 from dynamics.wheel_closed_form import closed_form_state
+from planner.errors import CalibrationInputError
 
 #: Columns of a trials file (see data/wheel_testbed_trials.csv for their meaning).
 TRIAL_COLUMNS = ("slip_angle_deg", "slip_ratio", "load_N", "Fx_N", "Fy_N", "sinkage_mm")
-
-
-class CalibrationInputError(InputError):
-    """Bad calibration input (file, column, parameter name): one line, exit status 2."""
 
 
 @dataclass(frozen=True)

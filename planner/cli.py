@@ -8,12 +8,17 @@ statuses (:data:`EXIT_STATUSES`): 0 done, 1 done but not a success
 (infeasible, not verified, target not reached), 2 bad input, 130 / 143
 stopped by SIGINT / SIGTERM (:mod:`planner.interrupts`), 141 the output pipe
 closed (``trenchplan ... | head``).
+
+The library's diagnostics are :mod:`logging` records (:mod:`planner.log`): shown on
+stderr from warnings up by default, with INFO (progress) after ``-v`` or a command's
+``--progress``, DEBUG after ``-vv``, errors only after ``-q`` (given before the command).
 """
 
 from __future__ import annotations
 
 import argparse
 import importlib
+import logging
 import os
 import re
 import sys
@@ -22,6 +27,7 @@ from dynamics.errors import InputError
 from planner import __version__
 from planner.commands.common import UsageError
 from planner.interrupts import Interrupted, handle_interrupts, pending as pending_interrupt
+from planner.log import to_stderr
 
 #: Exit status -> meaning (README, "contract").
 EXIT_STATUSES = {
@@ -86,6 +92,10 @@ def build_parser() -> argparse.ArgumentParser:
                      "batches and soil calibration.",
                      epilog=EPILOG)
     parser.add_argument("--version", action="version", version=f"trenchplan {__version__}")
+    loud = parser.add_mutually_exclusive_group()
+    loud.add_argument("-v", "--verbose", action="count", default=0,
+                      help="show progress (INFO) records on stderr; -vv also DEBUG (give before the command)")
+    loud.add_argument("-q", "--quiet", action="store_true", help="show errors only, no warnings (before the command)")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     for name, help_text in COMMANDS.items():
         p = sub.add_parser(name, help=help_text, description=help_text)
@@ -93,6 +103,17 @@ def build_parser() -> argparse.ArgumentParser:
         mod.add_arguments(p)
         p.set_defaults(_run=mod.run)
     return parser
+
+
+def _log_level(args: argparse.Namespace) -> int:
+    """The level of the library's records shown on stderr: warnings, INFO with -v or --progress, DEBUG with -vv."""
+    if args.quiet:
+        level = logging.ERROR
+    elif args.verbose:
+        level = logging.INFO if args.verbose == 1 else logging.DEBUG
+    else:
+        level = logging.WARNING
+    return min(level, logging.INFO) if getattr(args, "progress", None) else level
 
 
 def _stopped(exc: Interrupted) -> int:
@@ -106,7 +127,8 @@ def main(argv: list[str] | None = None) -> int:
         try:
             try:
                 args = build_parser().parse_args(argv)
-                return int(args._run(args) or 0)
+                with to_stderr(_log_level(args)):
+                    return int(args._run(args) or 0)
             finally:
                 sys.stdout.flush()  # a closed pipe shows here, inside the handlers below
         except InputError as exc:  # parameters, presets, specs, result files, the command line

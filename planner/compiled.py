@@ -14,17 +14,17 @@ a temporary file in the cache directory and renamed into place, so processes
 compiling the same Function at once (batch workers) never load a half-written one.
 
 Without a C compiler, or if compiling or loading fails, :func:`compiled` returns the
-Function itself (the SX virtual machine: same numbers, slower) after one line on
-stderr per process and reason -- never a traceback, never a different result.
+Function itself (the SX virtual machine: same numbers, slower) after one logged
+warning per process and reason -- never a traceback, never a different result.
 """
 
 from __future__ import annotations
 
 import hashlib
+import logging
 import os
 import shutil
 import subprocess
-import sys
 import tempfile
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
@@ -40,6 +40,7 @@ FLAGS = ("-Og", "-ffp-contract=off", "-fPIC", "-shared")
 CACHE_ENV = "TRENCHPLAN_CACHE"
 
 _warned: set[str] = set()
+_log = logging.getLogger(__name__)
 
 
 def cache_dir() -> Path:
@@ -61,11 +62,10 @@ def compiler() -> str | None:
 
 
 def _warn(reason: str) -> None:
-    """One line on stderr per reason and process: compiled Functions fall back to the SX virtual machine."""
+    """One warning per reason and process: compiled Functions fall back to the SX virtual machine."""
     if reason not in _warned:
         _warned.add(reason)
-        print(f"trenchplan: warning: solver.compile: {reason}; using the uncompiled functions (same results, slower)",
-              file=sys.stderr, flush=True)
+        _log.warning("solver.compile: %s; using the uncompiled functions (same results, slower)", reason)
 
 
 def _source(f: ca.Function, reverse: bool = False) -> str:

@@ -15,12 +15,8 @@ import tempfile
 from pathlib import Path
 from typing import Any, Callable
 
-from dynamics.errors import InputError
+from planner.errors import OutputPathError
 from planner.interrupts import deferred
-
-
-class OutputPathError(InputError):
-    """An output place that cannot be written: one line, exit status 2."""
 
 
 def atomic_write(path: str | os.PathLike, write: Callable[[Any], None], mode: str = "w") -> Path:

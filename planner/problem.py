@@ -10,14 +10,14 @@ it wherever it is solved).
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from typing import Literal
 
 import numpy as np
 
 from dynamics.params import Rover, Soil
 from dynamics.rover import WHEEL_POSITIONS
-from dynamics.trench import DEFAULT_TRENCH_MODEL, TRENCH_MODELS
+from dynamics.trench import DEFAULT_TRENCH_MODEL, TRENCH_MODELS, check_trench_model
 
 LOAD_MODELS: tuple[str, ...] = ("static", "free-pivot")
 
@@ -273,3 +273,13 @@ class Problem:
     def to_dict(self) -> dict:
         """Plain-data form (JSON-able apart from infinities)."""
         return asdict(self)
+
+
+def with_overrides(planned, *, trench_model: str | None = None, compile: bool | None = None):
+    """``planned`` (a :class:`Problem` or a multi-pass :class:`planner.tasks.Task`) with the command line's
+    overrides: ``trench_model`` ("reference" or "paper") and ``compile`` (``solver.compile``); None keeps the spec's."""
+    if trench_model is not None:
+        planned = replace(planned, trench_model=check_trench_model(trench_model))
+    if compile is not None:
+        planned = replace(planned, solver=replace(planned.solver, compile=bool(compile)))
+    return planned

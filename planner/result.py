@@ -21,7 +21,7 @@ from typing_extensions import TypedDict  # pydantic needs it on Python < 3.12
 
 import numpy as np
 
-from dynamics.errors import InputError
+from planner.errors import ResultDataError
 
 #: ``target-not-reached``: verified on the exact models, but the trench is further from the target than
 #: ``target.tolerance`` (RMS profile error) at some station.
@@ -218,6 +218,12 @@ class Result:
     def success(self) -> bool:
         return self.status == "success"
 
+    def summary_line(self) -> str:
+        """One line for the terminal: name, status, why, and the solver statistics."""
+        st = self.solver
+        return (f"{self.name}: {self.status} -- {self.message} [{st.return_status}, {st.iterations} "
+                f"iterations, {st.multistart_runs} start(s), {st.wall_time:.2f} s]")
+
     def column(self, key: str) -> np.ndarray:
         """One station field as an array (e.g. ``result.column("s_t")``)."""
         return np.array([getattr(s, key) for s in self.stations])
@@ -279,10 +285,6 @@ class Result:
             for i, row in enumerate(rows):
                 if len(row) != ny:
                     raise ResultDataError(f"profiles.{key}[{i}]: {len(row)} heights for {ny} lateral points y")
-
-
-class ResultDataError(InputError):
-    """A result dict (e.g. a read result.json) that is not a :class:`Result`."""
 
 
 @functools.lru_cache(maxsize=1)

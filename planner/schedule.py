@@ -16,8 +16,8 @@ per-station scores (:mod:`planner.evaluation`).
 
 from __future__ import annotations
 
+import logging
 import math
-import sys
 import time
 
 import numpy as np
@@ -33,6 +33,8 @@ from planner.result import Result, SolverStats, WarmStart
 from planner.result_assembly import assemble_result
 from planner.starts import STATION_MAX_ITER, anchor_problem, anchor_start, coarse_grid, grid_starts, initial_x
 from planner.verify import VerificationReport, verify
+
+_log = logging.getLogger(__name__)
 
 #: Exact-model back-off rounds after the first solve.
 BACKOFF_ROUNDS = 3
@@ -160,8 +162,7 @@ class ScheduleSolver:
             rep = self._verify(problem, r["x"])
             jx = self._exact_objective(problem, r["x"]) if rep.passed else math.inf
             if progress:
-                print(f"  sharpness {level:g}: {r['iter']} iterations, exact objective {jx:.6g}", file=sys.stderr,
-                      flush=True)
+                _log.info("  sharpness %g: %s iterations, exact objective %.6g", level, r["iter"], jx)
             improved = jx < record - CONTINUATION_RTOL * abs(record) if math.isfinite(record) else math.isfinite(jx)
             if jx < record:
                 record, best, report = jx, r, rep
@@ -263,7 +264,7 @@ class ScheduleSolver:
                 runs.append(self.nlp.run(x0, p, bnds))
             runs[-1]["full"] = True
             if progress:
-                print(f"  start {done + i + 1}: {runs[-1]['status']} f = {runs[-1]['f']:.6g}", file=sys.stderr, flush=True)
+                _log.info("  start %d: %s f = %.6g", done + i + 1, runs[-1]["status"], runs[-1]["f"])
             if runs[-1]["ok"]:
                 break
         return runs

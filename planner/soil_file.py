@@ -16,14 +16,11 @@ from pydantic import ValidationError
 from dynamics.errors import InputError, ParameterError
 from dynamics.params import DEG, Soil
 from dynamics.presets import SOILS
+from planner.errors import SoilFileError
 from planner.io import atomic_write_text
 
 #: Soil fields written to a file, in order (friction_angle is written in degrees).
 _FIELDS = tuple(f for f in Soil.__dataclass_fields__)
-
-
-class SoilFileError(InputError):
-    """An unreadable or invalid soil file: one line naming the file and the key."""
 
 
 def soil_mapping(soil: Soil) -> dict:

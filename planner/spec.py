@@ -34,21 +34,14 @@ from pydantic_core import PydanticCustomError
 
 from dynamics import presets
 from dynamics.branching import SHARPNESS_MAX, SHARPNESS_MIN
-from dynamics.errors import InputError, ParameterError
+from dynamics.errors import ParameterError
 from dynamics.params import DEG, MAX_LOAD, MIN_LOAD, MIN_SINKAGE, Rover, Soil, Wheel
 from dynamics.rover import WheelPosition, static_loads
 from dynamics.trench import DEFAULT_TRENCH_MODEL
 from planner import targets as tg
+from planner.errors import SpecError
 from planner.problem import (INF, WHEEL_POSITIONS, Constraints, Interval, Problem,
                              SolverOptions, Target, Weights)
-
-
-class SpecError(InputError):
-    """An invalid spec file: one line naming the file, the YAML path and the allowed values."""
-
-    def __init__(self, message: str, path: str = ""):
-        super().__init__(message)
-        self.path = path
 
 
 # ---------------------------------------------------------------- value types

@@ -141,7 +141,7 @@ def _format(err: dict, source: str, root: type[BaseModel] = Spec) -> str:
     return f"{source}: {where} = {_show(err.get('input'))}: {_reason(err, root)}"
 
 
-def _leading_comment(text: str) -> str:
+def leading_comment(text: str) -> str:
     """The comment block at the top of a spec (what it shows), without the ``#`` marks."""
     lines = []
     for line in text.splitlines():
@@ -177,9 +177,17 @@ def validate_spec(root: type[BaseModel], data: Any, source: str = "<spec>", comm
     return spec
 
 
+def is_task_data(data: Any) -> bool:
+    """True for spec data with a top-level ``task:`` key: a multi-pass task, not a single-pass spec.
+
+    :mod:`planner.run` dispatches on it; :func:`parse_spec` uses it to refuse a task.
+    """
+    return isinstance(data, dict) and "task" in data
+
+
 def parse_spec(data: Any, source: str = "<spec>", comment: str = "") -> Spec:
     """Validate plain data (as loaded from YAML) into a :class:`Spec`; raises :class:`SpecError`."""
-    if isinstance(data, dict) and "task" in data:
+    if is_task_data(data):
         raise SpecError(f"{source}: task = {_show(data['task'])}: a multi-pass task spec; load it with "
                         f"planner.tasks.load_task (trenchplan solve does)", "task")
     return validate_spec(Spec, data, source, comment)
@@ -216,12 +224,12 @@ def read_yaml_file(path: str | Path) -> Any:
 def read_spec_data(path: str | Path) -> tuple[Any, str, str]:
     """(YAML data, leading comment, source name) of a spec file, unvalidated; one-line :class:`SpecError`."""
     text = read_spec_text(path)
-    return read_yaml_text(text, str(path)), _leading_comment(text), str(path)
+    return read_yaml_text(text, str(path)), leading_comment(text), str(path)
 
 
 def load_spec_text(text: str, source: str = "<spec>") -> Spec:
     """Parse and validate YAML text."""
-    return parse_spec(read_yaml_text(text, source), source, _leading_comment(text))
+    return parse_spec(read_yaml_text(text, source), source, leading_comment(text))
 
 
 def load_spec(path: str | Path) -> Spec:
@@ -235,4 +243,4 @@ def load_problem(path: str | Path) -> Problem:
 
 
 __all__ = ["load_spec", "load_spec_text", "parse_spec", "load_problem", "read_yaml_text", "read_spec_text",
-           "read_yaml_file", "read_spec_data", "validate_spec"]
+           "read_yaml_file", "read_spec_data", "validate_spec", "is_task_data", "leading_comment"]

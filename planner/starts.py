@@ -14,13 +14,15 @@ docs/solver.md ("Starts").
 from __future__ import annotations
 
 import dataclasses
-import sys
+import logging
 
 import numpy as np
 
 from planner.evaluation import evaluate, grid_evaluation, station_score
 from planner.nlp import NLP, SINKAGE_OUTPUTS, Layout
 from planner.problem import Problem, Target
+
+_log = logging.getLogger(__name__)
 
 #: Largest number of anchor stations solved alone to start the full NLP.
 MAX_ANCHORS = 5
@@ -200,7 +202,7 @@ def anchor_start(problem: Problem, grid: np.ndarray, ev: dict, station_nlp: NLP,
             i = int(np.argmin(sc_k))
             best.append((k, U_k[:, i], ok[i]))
     if progress:
-        print(f"  anchors {anchors}: {len(runs)} one-station runs", file=sys.stderr, flush=True)
+        _log.info("  anchors %s: %d one-station runs", anchors, len(runs))
     if not best:
         return None, runs
     xs = problem.x[[k for k, _u, _r in best]]

@@ -451,10 +451,10 @@ def test_a_local_worker_ended_on_its_timeout_as_it_finishes(tmp_path, monkeypatc
     """One writer wins: a worker that wrote its record (its commit, after its files) before the pool ended it keeps
     it, as a shared-cluster worker that took its token first; ended before its record, the problem is recorded as
     timed out and the files it wrote are discarded, as a late result on a shared cluster is."""
-    import pebble
+    import planner.batch as batch
 
     monkeypatch.setattr(_EndedPool, "kill_before_record", kill_before_record)
-    monkeypatch.setattr(pebble, "ProcessPool", _EndedPool)
+    monkeypatch.setattr(batch, "ProcessPool", _EndedPool)  # where run_local looks it up
     spec = _write(tmp_path, "base.yaml", BASE)
     out = tmp_path / "out"
     report = run_batch([spec], out, workers=1, timeout=60.0, progress=False, summary_plots=False)

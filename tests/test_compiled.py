@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from planner import compiled as cmod
+from planner.log import to_stderr
 from planner.nlp import _compiled_derivatives, _stage_derivatives, structure_key
 from planner.schedule import solve
 from planner.spec import SolverSpec
@@ -94,9 +95,10 @@ def test_without_a_working_compiler_one_warning_and_the_sx_function(tmp_path, mo
     if cc.startswith("/"):
         monkeypatch.setattr(cmod, "compiler", lambda: None)
     f = _two("tp_fallback", 2.0)
-    for _ in range(2):
-        g = cmod.compiled(f, tmp_path)
-        assert g is f
+    with to_stderr():  # as the command line shows the library's warnings
+        for _ in range(2):
+            g = cmod.compiled(f, tmp_path)
+            assert g is f
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("trenchplan: warning: solver.compile:")
     assert list(tmp_path.iterdir()) == []  # no half-written file left
@@ -120,7 +122,7 @@ def test_solve_spec_file_compile_overrides_the_spec(tmp_path, flag, expected):
 
 
 def test_the_solve_command_takes_compile_and_no_compile(monkeypatch, tmp_path):
-    import planner.output as output
+    import planner.run as run
     from planner.cli import main
     from tests.test_cli_solve import PROBLEMS
 
@@ -130,7 +132,7 @@ def test_the_solve_command_takes_compile_and_no_compile(monkeypatch, tmp_path):
         got.append(kw["compile"])
         raise SystemExit(0)
 
-    monkeypatch.setattr(output, "solve_spec_file", fake)
+    monkeypatch.setattr(run, "solve_file", fake)  # the solve command's one library call
     for extra, want in (([], None), (["--compile"], True), (["--no-compile"], False)):
         with pytest.raises(SystemExit):
             main(["solve", str(PROBLEMS / "depth-ramp.yaml"), "--out", str(tmp_path / "o"), *extra])

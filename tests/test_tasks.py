@@ -160,7 +160,7 @@ def test_the_shipped_cable_burial_books_every_planning_second_on_a_record_and_se
 
 def test_a_task_result_reads_back_from_its_files_and_plot_redraws_its_figures(cable, tmp_path):
     from planner.cli import main
-    from planner.output import read_any_result
+    from planner.run import read_any_result
     from planner.tasks.result import TaskResult
 
     result, paths, js, _ = cable

@@ -5,11 +5,8 @@ from __future__ import annotations
 import argparse
 
 from dynamics.branching import SHARPNESS_MAX, SHARPNESS_MIN
-from dynamics.errors import InputError, check_range
-
-
-class UsageError(InputError):
-    """Bad command-line input: printed as one line, exit status 2."""
+from dynamics.errors import check_range
+from planner.errors import UsageError
 
 
 def add_wheel_state_arguments(p: argparse.ArgumentParser, *, slip_angle_required: bool) -> None:

@@ -27,23 +27,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from planner.commands.common import UsageError
-    from planner.output import read_any_result
-    from planner.plots import write_plots
-    from planner.tasks.result import TaskResult
+    from planner.run import read_any_result, write_any_plots
 
     stations = _indices(args.stations) if args.stations else None
     result = read_any_result(args.result)
     out = args.out if args.out is not None else Path(args.result).parent  # "" is refused, not "."
-    if isinstance(result, TaskResult):
-        if stations is not None:
-            raise UsageError("--stations applies to single-pass results; a task's sections are drawn at a quarter, "
-                             "half and three quarters of its route")
-        from planner.tasks.plots import write_task_plots
-
-        paths = write_task_plots(result, out)
-    else:
-        paths = write_plots(result, out, stations=stations)
+    paths = write_any_plots(result, out, stations=stations)
     if not paths:
         print(f"{args.result}: no stations to plot ({result.status}: {result.message})")
         return 1

@@ -18,6 +18,7 @@ not converged, verification failed: the files are still written and say why),
 from __future__ import annotations
 
 import argparse
+from logging import INFO
 
 from planner.commands.common import add_trench_model_argument
 
@@ -26,7 +27,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("spec", help="YAML problem spec (see docs/planner_usage.md)")
     p.add_argument("--out", required=True, metavar="DIR", help="output folder (created if missing)")
     p.add_argument("--progress", action="store_true",
-                   help="show solver progress on stderr (a task: one line per completed step)")
+                   help="show solver progress on stderr (a task: one line per completed step); also with -v")
     p.add_argument("--no-plots", action="store_true", help="write result.json and schedule.csv only")
     add_trench_model_argument(p, "the spec's trench_model, else reference")
     p.add_argument("--compile", action=argparse.BooleanOptionalAction, default=None,
@@ -35,19 +36,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from planner.tasks import is_task_file, solve_task_file
+    from planner.log import level
+    from planner.run import solve_file
 
-    if is_task_file(args.spec):  # task: cable_burial | ramp (multi-pass, planner.tasks)
-        task_result, paths = solve_task_file(args.spec, args.out, plots=not args.no_plots,
-                                             trench_model=args.trench_model, progress=args.progress,
-                                             compile=args.compile)
-        print(task_result.summary_line())
-        print(f"wrote {', '.join(str(p) for p in paths.values())}")
-        return 0 if task_result.success else 1
-    from planner.output import solve_spec_file, summary_line
-
-    result, paths = solve_spec_file(args.spec, args.out, progress=args.progress, plots=not args.no_plots,
-                                    trench_model=args.trench_model, compile=args.compile)
-    print(summary_line(result))
+    # either kind of spec (a task: cable_burial | ramp, multi-pass); -v asks for the progress lines too
+    result, paths = solve_file(args.spec, args.out, plots=not args.no_plots, progress=args.progress or level() <= INFO,
+                               trench_model=args.trench_model, compile=args.compile)
+    print(result.summary_line())
     print(f"wrote {', '.join(str(p) for p in paths.values())}")
     return 0 if result.success else 1

@@ -1,4 +1,4 @@
-"""Multi-pass tasks on a height map (issue 9): ``task: cable_burial`` and ``task: ramp``.
+"""Multi-pass tasks on a height map: ``task: cable_burial`` and ``task: ramp``.
 
     from planner.tasks import load_task, plan_task, solve_task_file
     task = load_task("problems/cable-burial.yaml")      # validated, SI (SpecError: one line, exit 2)
@@ -8,23 +8,34 @@
 Modules: :mod:`.spec` (schema, :class:`Task`), :mod:`.work` (the task's state, working passes through
 the single-pass solver and :func:`dynamics.multipass.working_pass`, transits through
 :func:`planner.routes.plan_route`, the pass order), :mod:`.cable`, :mod:`.ramp` (the two tasks),
-:mod:`.result` (TaskResult and its files), :mod:`.plots` (the PNGs).
+:mod:`.result` (TaskResult), :mod:`.files` (its result.json and terrain.npz), :mod:`.plots` (the PNGs).
+Either kind of spec file, single-pass or task: :mod:`planner.run`.
 """
 
 from __future__ import annotations
 
+import itertools
+import logging
 from pathlib import Path
 
 import numpy as np
 
-from planner.tasks.result import TaskResult, write_task_result
+from planner.errors import SpecError
+from planner.io import check_output_dir
+from planner.problem import with_overrides
+from planner.spec_loader import read_spec_data, validate_spec
+from planner.tasks.cable import plan_cable_burial
+from planner.tasks.files import task_result_from_files, write_task_result
+from planner.tasks.ramp import plan_ramp
+from planner.tasks.result import TaskResult
 from planner.tasks.spec import TASK_KINDS, Task
+from planner.tasks.work import TaskFailed, TaskRun
+
+_log = logging.getLogger(__name__)
 
 
 def step_line(index: int, record) -> str:
     """One line on a completed step of a task (``--progress``): its number, kind, length, time and message."""
-    import numpy as np
-
     path = np.asarray(record.path)
     length = float(np.linalg.norm(np.diff(path[:, :2], axis=0), axis=1).sum()) if len(path) > 1 else 0.0
     return f"step {index}: {record.kind}, {length:.2f} m, {record.duration:.0f} s -- {record.message}"
@@ -36,10 +47,6 @@ def plan_task(task: Task, on_record=None) -> TaskResult:
     ``on_record(record)``, if given, is called with each step (transit, working pass, lay)
     as soon as it is done: the hook behind ``trenchplan solve --progress`` on a task.
     """
-    from planner.tasks.cable import plan_cable_burial
-    from planner.tasks.ramp import plan_ramp
-    from planner.tasks.work import TaskFailed, TaskRun
-
     status, message, block = "success", "", {}
     try:
         run = TaskRun(task, on_record=on_record)
@@ -68,30 +75,34 @@ def plan_task(task: Task, on_record=None) -> TaskResult:
                       snapshots=run.snapshots)
 
 
-def is_task_data(data) -> bool:
-    """True for YAML data that describes a task (a top-level ``task:`` key)."""
-    return isinstance(data, dict) and "task" in data
-
-
-def is_task_file(path: str | Path) -> bool:
-    """True if the spec file at ``path`` is a task spec (a one-line SpecError if it cannot be read)."""
-    from planner.spec_loader import read_spec_data
-
-    return is_task_data(read_spec_data(path)[0])
+def task_from_data(data, source: str = "<spec>", comment: str = "") -> Task:
+    """Validate the plain data of a task spec (``task: cable_burial | ramp``) into a :class:`Task`; one SpecError line."""
+    kind = data.get("task") if isinstance(data, dict) else None
+    if kind not in TASK_KINDS:
+        raise SpecError(f"{source}: task = {kind!r}: allowed {', '.join(TASK_KINDS)}", "task")
+    return validate_spec(TASK_KINDS[kind], data, source, comment).to_task()
 
 
 def load_task(path: str | Path) -> Task:
     """Read and validate a task spec file (``task: cable_burial | ramp``); every failure is one SpecError line."""
-    from planner.spec_loader import read_spec_data, validate_spec
-
     data, comment, source = read_spec_data(path)
-    kind = data.get("task") if isinstance(data, dict) else None
-    from planner.spec import SpecError
+    return task_from_data(data, source, comment)
 
-    if kind not in TASK_KINDS:
-        raise SpecError(f"{source}: task = {kind!r}: allowed {', '.join(TASK_KINDS)}", "task")
-    spec = validate_spec(TASK_KINDS[kind], data, source, comment)
-    return spec.to_task()
+
+def solve_task(task: Task, out_dir: str | Path, *, plots: bool = True, progress: bool = False) -> tuple[TaskResult, dict]:
+    """Carry out ``task`` and write terrain.npz, (``plots``) the PNGs and result.json into ``out_dir``.
+
+    ``progress``: one INFO record per completed step (:func:`step_line`) on this module's logger.
+    """
+    on_record = None
+    if progress:
+        steps = itertools.count(1)
+
+        def on_record(record):
+            _log.info("%s", step_line(next(steps), record))
+
+    result = plan_task(task, on_record=on_record)
+    return result, write_task_result(result, out_dir, plots=plots)
 
 
 def solve_task_file(spec_path: str | Path, out_dir: str | Path, *, plots: bool = True,
@@ -99,36 +110,14 @@ def solve_task_file(spec_path: str | Path, out_dir: str | Path, *, plots: bool =
                     compile: bool | None = None) -> tuple[TaskResult, dict]:
     """Load a task spec, carry it out, write terrain.npz, (``plots``) the PNGs and result.json into ``out_dir``.
 
-    The library call behind ``trenchplan solve`` for ``task:`` specs; an output folder that
-    cannot be written and an invalid spec fail before any work. ``trench_model`` overrides
-    the spec's reading of the trench model, ``compile`` its ``solver.compile``.
+    An output folder that cannot be written and an invalid spec fail before any work.
+    ``trench_model`` overrides the spec's reading of the trench model, ``compile`` its
+    ``solver.compile``. Either kind of spec: :func:`planner.run.solve_file`.
     """
-    from dataclasses import replace
-
-    from planner.io import check_output_dir
-
     check_output_dir(out_dir)
-    task = load_task(spec_path)
-    if trench_model is not None:
-        task = replace(task, trench_model=trench_model)
-    if compile is not None:
-        task = replace(task, solver=replace(task.solver, compile=bool(compile)))
-    on_record = None
-    if progress:
-        import itertools
-        import sys
-
-        steps = itertools.count(1)
-
-        def on_record(record):
-            print(step_line(next(steps), record), file=sys.stderr, flush=True)
-
-    result = plan_task(task, on_record=on_record)
-    return result, write_task_result(result, out_dir, plots=plots)
+    task = with_overrides(load_task(spec_path), trench_model=trench_model, compile=compile)
+    return solve_task(task, out_dir, plots=plots, progress=progress)
 
 
-
-
-__all__ = ["Task", "TaskResult", "TASK_KINDS", "plan_task", "step_line", "load_task", "is_task_data", "is_task_file",
-           "solve_task_file",
-           "write_task_result"]
+__all__ = ["Task", "TaskResult", "TASK_KINDS", "plan_task", "step_line", "task_from_data", "load_task", "solve_task",
+           "solve_task_file", "write_task_result", "task_result_from_files"]
