@@ -102,6 +102,18 @@ class Ops:
         w = self._w(width)
         return ca.sqrt(x * x + w * w) - w
 
+    def norm(self, components, width: float):
+        """Euclidean length |(x1, x2, ...)|; smooth: sqrt(sum x_i^2 + w^2) - w (zero at zero, C-infinity).
+
+        The exact sqrt has an infinite derivative where every component is 0
+        (e.g. the screw's soil-displacement speed at zero slip, :mod:`dynamics.screw`).
+        """
+        q = sum(x * x for x in components)
+        if not self.is_smooth:
+            return ca.sqrt(q)
+        w = self._w(width)
+        return ca.sqrt(q + w * w) - w
+
     def step(self, x, width: float):
         """Heaviside H(x) (1 for x >= 0); smooth: (1 + tanh(x / w)) / 2."""
         if not self.is_smooth:

@@ -58,15 +58,24 @@ def frontal_bulldozing(soil: Soil, wheel: Wheel, sinkage):
     sinkage : float or casadi expression
         Bulldozing depth h_B = z0 [m], in (0, 2 r).
     """
+    return wheel.width * bulldozing_per_width(soil, wheel.radius, sinkage)
+
+
+def bulldozing_per_width(soil: Soil, radius: float, depth):
+    """B(h_B) [N/m] >= 0 of eq. (3.32) for a round face of radius ``radius`` [m] at bulldozing depth h_B [m].
+
+    The soil wedge ahead of a wheel rim, or of the hemispherical front of a
+    screw unit (:mod:`dynamics.screw.bulldozing`); h_B in (0, 2 radius).
+    """
     xc, phi = rupture_angle(soil), soil.friction_angle
     cot_xc, tan_xp, cot_xp = 1 / ca.tan(xc), ca.tan(xc + phi), 1 / ca.tan(xc + phi)
-    sin_a = ca.sqrt(sinkage / (2 * wheel.radius))
-    cos_a = ca.sqrt(1 - sinkage / (2 * wheel.radius))
-    weight_term = 0.5 * soil.weight_density * sinkage**2 * (
+    sin_a = ca.sqrt(depth / (2 * radius))
+    cos_a = ca.sqrt(1 - depth / (2 * radius))
+    weight_term = 0.5 * soil.weight_density * depth**2 * (
         (cot_xc * cos_a + sin_a) / (cot_xp * cos_a + sin_a)
     )
-    cohesion_term = soil.cohesion * sinkage * (tan_xp + cot_xc) * cos_a / (cos_a + sin_a * tan_xp)
-    return wheel.width * (weight_term + cohesion_term)
+    cohesion_term = soil.cohesion * depth * (tan_xp + cot_xc) * cos_a / (cos_a + sin_a * tan_xp)
+    return weight_term + cohesion_term
 
 
 def side_wall_coefficients(soil: Soil) -> tuple[float, float]:

@@ -24,6 +24,7 @@ PRIMS = {
     "clip": lambda o: o.clip(X, -0.5, 0.5, 0.1),
     "step": lambda o: o.step(X, 0.1),
     "where": lambda o: o.where(X, 2 * X, -X, 0.1),
+    "norm": lambda o: o.norm([X, 0.5 * X, 0.0], 0.1),
 }
 
 
