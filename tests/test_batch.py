@@ -114,6 +114,7 @@ def _records(out: Path) -> dict[str, dict]:
     return {p.parent.name: json.loads(p.read_text()) for p in out.glob(f"*/{RECORD}")}
 
 
+@pytest.mark.slow
 def test_dask_local_cluster_gives_the_local_pool_results(tmp_path):
     pytest.importorskip("distributed")
     _write(tmp_path, "base.yaml", BASE)
@@ -143,6 +144,7 @@ def test_dask_local_cluster_gives_the_local_pool_results(tmp_path):
     assert (tmp_path / "local" / "summary_times.png").stat().st_size > 0
 
 
+@pytest.mark.slow
 def test_bad_spec_inside_a_batch_is_reported_and_the_rest_solve(tmp_path):
     specs = tmp_path / "specs"
     specs.mkdir()
@@ -165,6 +167,7 @@ def test_bad_spec_inside_a_batch_is_reported_and_the_rest_solve(tmp_path):
     assert not report.all_success
 
 
+@pytest.mark.slow
 def test_timeout_is_recorded_and_a_rerun_tries_again(tmp_path):
     spec = _write(tmp_path, "base.yaml", BASE)
     out = tmp_path / "out"
@@ -180,6 +183,7 @@ def _listing(folder: Path) -> list[str]:
     return sorted(p.name for p in folder.iterdir())
 
 
+@pytest.mark.slow
 def test_a_rerun_without_an_answer_sets_the_earlier_answer_aside(tmp_path):
     """A problem solved again whose new attempt ends in error or timeout: its folder shows that record alone, the
     earlier answer (of another spec text) is in previous/, and an attempt without an answer never displaces it."""
@@ -198,6 +202,7 @@ def test_a_rerun_without_an_answer_sets_the_earlier_answer_aside(tmp_path):
     assert {n: (folder / "previous" / n).read_bytes() for n in answer} == answer  # the error did not displace it
 
 
+@pytest.mark.slow
 def test_interrupted_batch_reruns_without_redoing_finished_work(tmp_path):
     _write(tmp_path, "base.yaml", BASE)
     sweep = _write(tmp_path, "tiny.yaml", SWEEP.replace("[0.008, 0.011]", "[0.007, 0.009, 0.011]"))
@@ -250,6 +255,7 @@ def test_shipped_sweeps_expand_to_valid_specs():
         assert len({p.name for p in problems}) == n
 
 
+@pytest.mark.slow
 def test_cli_batch_exit_codes(tmp_path, capsys, monkeypatch):
     from planner.cli import main
 
@@ -296,6 +302,7 @@ routes: {runs: 1, time_limit: 2.0}
 """
 
 
+@pytest.mark.slow
 def test_a_task_beside_single_pass_specs_and_its_rerun(tmp_path):
     task = _write(tmp_path, "cable.yaml", TASK)
     spec = _write(tmp_path, "base.yaml", BASE)
@@ -323,6 +330,7 @@ def _wait_for_the_late_solve(worker, limit: float = 120.0) -> None:
         time.sleep(0.05)
 
 
+@pytest.mark.slow
 def test_a_late_finisher_on_a_shared_cluster_leaves_its_folder_as_recorded(tmp_path):
     """A shared cluster's worker is not ended on a timeout: the solve finishes later and must not write into the
     folder the client recorded as timed out, beside which the earlier answer must not stay either (it is set aside
@@ -365,6 +373,7 @@ def test_a_late_finisher_on_a_shared_cluster_leaves_its_folder_as_recorded(tmp_p
     assert (out / "base" / "previous" / "result.json").read_bytes() == answer  # a timeout did not displace it
 
 
+@pytest.mark.slow
 def test_an_interrupted_run_on_a_shared_cluster_leaves_no_late_result(tmp_path):
     """Stopped while a problem is in flight on a shared cluster (its worker goes on), the run withdraws the problem's
     attempt: the late finisher discards its files, as an interrupted local worker writes none."""
@@ -397,6 +406,7 @@ def test_an_interrupted_run_on_a_shared_cluster_leaves_no_late_result(tmp_path):
     assert _leftovers(out) == []
 
 
+@pytest.mark.slow
 def test_a_run_clears_the_attempts_an_earlier_killed_run_left(tmp_path):
     """A shared-cluster worker killed by SIGKILL leaves its staging folder, a killed client its attempt token: the next
     run over DIR removes them for its problems (the token first: a worker of that run still solving then discards its
@@ -467,6 +477,7 @@ def test_a_local_worker_ended_on_its_timeout_as_it_finishes(tmp_path, monkeypatc
         assert _listing(out / "base") == [RECORD, "result.json", "schedule.csv"]
 
 
+@pytest.mark.slow
 def test_a_worker_of_the_run_s_own_cluster_finishing_as_its_timeout_is_recorded(tmp_path, monkeypatch):
     """On the run's own cluster the client records a timeout, then ends the worker: a worker that finishes in
     between must not write its record over the client's (the folder would say 'success', the run 'timeout'). The
@@ -519,6 +530,7 @@ def test_a_bad_or_unreachable_scheduler_is_refused_before_anything_is_written(tm
     assert not out.exists()
 
 
+@pytest.mark.slow
 def test_a_second_run_over_the_same_folder_is_refused_and_a_dead_run_s_lock_taken_over(tmp_path):
     # two runs over one DIR would withdraw each other's attempts and write the same records
     import socket

@@ -58,6 +58,7 @@ def test_bad_trials_files_are_one_line_errors(tmp_path, text, match):
         load_trials(str(p))
 
 
+@pytest.mark.slow
 def test_lowest_sinkage_carries_the_load_and_is_the_lowest_root():
     t = synthetic(soil("testbed-sand"))
     z = lowest_sinkage(soil("testbed-sand"), WHEEL, t)
@@ -72,6 +73,7 @@ def test_lowest_sinkage_carries_the_load_and_is_the_lowest_root():
     assert np.all(below < t.load[:, None])
 
 
+@pytest.mark.slow
 def test_fit_recovers_the_parameters_that_made_the_trials():
     truth = soil("testbed-sand").replace(k_phi=5.0e6, friction_angle=34 * DEG)
     t = synthetic(truth)
@@ -179,6 +181,7 @@ def test_cli_wheel_takes_a_soil_file(tmp_path, capsys):
     assert "is a folder: allowed a preset name or a soil file" in err and err.count("\n") == 1
 
 
+@pytest.mark.slow
 def test_cli_calibrate_writes_soil_report_and_plots(tmp_path, capsys):
     truth = soil("testbed-sand").replace(k_phi=5.0e6)
     csv = write_csv(tmp_path / "t.csv", synthetic(truth, angles=(30,), slips=(-0.3, 0.2, 0.6)))
@@ -198,6 +201,7 @@ def test_cli_calibrate_writes_soil_report_and_plots(tmp_path, capsys):
     assert not math.isnan(fitted.k_phi)
 
 
+@pytest.mark.slow
 def test_cli_calibrate_from_a_soil_file_calls_the_base_by_the_file_and_records_a_command_that_reproduces(
         tmp_path, capsys):
     truth = soil("testbed-sand").replace(k_phi=5.0e6)
@@ -212,6 +216,7 @@ def test_cli_calibrate_from_a_soil_file_calls_the_base_by_the_file_and_records_a
     assert f"--soil {base} --fit k_phi" in load_soil_file(out).source
 
 
+@pytest.mark.slow
 def test_cli_calibrate_progress_is_a_line_per_start_and_per_left_out_angle_on_stderr(tmp_path, capsys):
     truth = soil("testbed-sand").replace(k_phi=5.0e6)
     csv = write_csv(tmp_path / "t.csv", synthetic(truth, angles=(30, 60), slips=(-0.3, 0.6)))
@@ -229,6 +234,7 @@ def test_cli_calibrate_progress_is_a_line_per_start_and_per_left_out_angle_on_st
     assert capsys.readouterr().err == ""
 
 
+@pytest.mark.slow
 def test_a_fit_worse_than_its_base_soil_on_the_exact_model_says_so_and_exits_1(tmp_path, capsys):
     # Two parameters from the authors' calibration: IPOPT's optimum on the smooth closed form (sinkages
     # free) scores worse on the exact reference model than the base soil it started from (75232 against
@@ -247,6 +253,7 @@ def test_a_fit_worse_than_its_base_soil_on_the_exact_model_says_so_and_exits_1(t
     assert out.is_file()
 
 
+@pytest.mark.slow
 def test_the_slip_angle_figure_script_draws_the_model_between_the_measured_angles(tmp_path):
     import importlib.util
 

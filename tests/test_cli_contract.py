@@ -154,6 +154,7 @@ def test_solve_and_plot_out_places_are_checked_before_any_work(capsys, places, o
 
 
 # -- item 5: complex YAML keys ------------------------------------------------------------------
+@pytest.mark.slow
 @pytest.mark.parametrize("text", ["? [a, b]\n: 1\n", "{a: 1}: 2\n", TINY + "? {x: 1}\n: 2\n",
                                   "trench:\n  ? [length]\n  : 1\n", "[" * 3000 + "]" * 3000])
 def test_complex_yaml_keys_and_deep_nesting_are_one_line_spec_errors(text):
@@ -219,6 +220,7 @@ def test_plot_stations_out_of_range_are_refused(capsys, tmp_path, stations):
     assert list(tmp_path.iterdir()) == []
 
 
+@pytest.mark.slow
 def test_the_shipped_result_plots_and_negative_stations_count_from_the_end(capsys, tmp_path):
     assert main(["plot", str(RESULT), "--out", str(tmp_path), "--stations", "-1,-3"]) == 0
     assert sorted(p.name for p in tmp_path.iterdir()) == ["schedule.png", "sections.png", "traction.png",
@@ -267,6 +269,7 @@ def test_a_target_deeper_than_any_trench_of_the_wheel_is_refused(text, field, li
     assert msg.startswith(f"t.yaml: {field}: deeper than any trench") and f"allowed up to {limit}" in msg, msg
 
 
+@pytest.mark.slow
 def test_a_verified_schedule_that_misses_the_target_ends_target_not_reached(capsys, tmp_path):
     from planner.problem import DEFAULT_TOLERANCE_FRACTION
     from planner.schedule import solve

@@ -150,6 +150,7 @@ def test_plot_stations_text_that_is_not_indices(capsys, tmp_path, stations):
     assert status == 2 and list(tmp_path.iterdir()) == []
 
 
+@pytest.mark.slow
 @SETTINGS
 @given(log_load=st.floats(math.log10(MIN_LOAD), math.log10(MAX_LOAD)), slip=st.floats(-1, 1, exclude_max=True),
        angle=st.floats(-90, 90), sharpness=st.sampled_from([None, SHARPNESS_MIN, 1.0, SHARPNESS_MAX]),

@@ -47,6 +47,7 @@ def solved(tmp_path_factory):
     return code, d / "out"
 
 
+@pytest.mark.slow
 def test_solve_writes_result_schedule_and_figures(solved):
     code, out = solved
     data = json.loads((out / "result.json").read_text())
@@ -64,6 +65,7 @@ def test_solve_writes_result_schedule_and_figures(solved):
         assert (out / name).read_bytes()[:4] == b"\x89PNG"
 
 
+@pytest.mark.slow
 def test_feasible_small_spec_succeeds_and_digs_toward_the_target(solved):
     code, out = solved
     data = json.loads((out / "result.json").read_text())
@@ -76,12 +78,14 @@ def test_feasible_small_spec_succeeds_and_digs_toward_the_target(solved):
         assert st["profile_error"] < 0.008  # closer than leaving the ground untouched
 
 
+@pytest.mark.slow
 def test_plot_redraws_from_result_json(solved, tmp_path, capsys):
     _, out = solved
     assert main(["plot", str(out / "result.json"), "--out", str(tmp_path), "--stations", "0,4"]) == 0
     assert sorted(p.name for p in tmp_path.iterdir()) == sorted(FIGURES)
 
 
+@pytest.mark.slow
 def test_infeasible_spec_reports_the_traction_group(tmp_path, capsys):
     spec = tmp_path / "infeasible.yaml"
     spec.write_text(INFEASIBLE)
@@ -121,6 +125,7 @@ def test_missing_spec_and_missing_result_exit_2(tmp_path, capsys):
 PROBLEMS = __import__("pathlib").Path(__file__).resolve().parents[1] / "problems"
 
 
+@pytest.mark.slow
 def test_shipped_infeasible_spec_reports_infeasibility(tmp_path):
     from planner.output import solve_spec_file
 
@@ -130,6 +135,7 @@ def test_shipped_infeasible_spec_reports_infeasibility(tmp_path):
     assert max(s.traction_margin for s in result.stations) < 0
 
 
+@pytest.mark.slow
 def test_shipped_main_job_spec_digs_its_10_mm_trench(tmp_path):
     from planner.output import solve_spec_file
 
@@ -142,6 +148,7 @@ def test_shipped_main_job_spec_digs_its_10_mm_trench(tmp_path):
         assert s.profile_error < 0.0015
 
 
+@pytest.mark.slow
 def test_shipped_depth_ramp_schedule_follows_the_ramp_within_its_rate_limits(tmp_path):
     import numpy as np
 
@@ -157,6 +164,7 @@ def test_shipped_depth_ramp_schedule_follows_the_ramp_within_its_rate_limits(tmp
     assert rate.max() <= 0.1 * (1 + 1e-3)  # rate_slip_ratio_t of the spec
 
 
+@pytest.mark.slow
 def test_trench_model_flag_overrides_the_spec_and_is_recorded(tmp_path):
     """--trench-model paper on a spec that says reference: planned and verified on the paper reading."""
     from planner.output import read_result

@@ -12,7 +12,7 @@ from planner.nlp import _compiled_derivatives, _stage_derivatives, structure_key
 from planner.schedule import solve
 from planner.spec import SolverSpec
 
-from tests.test_schedule import base_problem
+from helpers import PROBLEMS, base_problem
 
 needs_cc = pytest.mark.skipif(cmod.compiler() is None, reason="no C compiler")
 
@@ -32,6 +32,7 @@ def problem():
     return base_problem()
 
 
+@pytest.mark.slow
 @needs_cc
 def test_compiled_station_derivatives_equal_the_sx_functions(cache, problem):
     key = structure_key(problem)
@@ -53,6 +54,7 @@ def test_compiled_station_derivatives_equal_the_sx_functions(cache, problem):
                 np.testing.assert_allclose(b, a, rtol=1e-12, atol=1e-12 * max(1.0, np.abs(a).max()))
 
 
+@pytest.mark.slow
 @needs_cc
 def test_a_solve_with_compile_on_verifies_to_the_same_objective(cache, problem):
     on = dataclasses.replace(problem, solver=dataclasses.replace(problem.solver, compile=True))
@@ -111,8 +113,6 @@ class _Seen(Exception):
 @pytest.mark.parametrize("flag, expected", [(None, False), (True, True), (False, False)])
 def test_solve_spec_file_compile_overrides_the_spec(tmp_path, flag, expected):
     from planner.output import solve_spec_file
-    from tests.test_cli_solve import PROBLEMS
-
     def seen(problem, progress=False):
         raise _Seen(problem)
 
@@ -124,8 +124,6 @@ def test_solve_spec_file_compile_overrides_the_spec(tmp_path, flag, expected):
 def test_the_solve_command_takes_compile_and_no_compile(monkeypatch, tmp_path):
     import planner.run as run
     from planner.cli import main
-    from tests.test_cli_solve import PROBLEMS
-
     got = []
 
     def fake(spec, out, **kw):
@@ -141,8 +139,6 @@ def test_the_solve_command_takes_compile_and_no_compile(monkeypatch, tmp_path):
 
 def test_a_task_takes_the_compile_override(tmp_path, monkeypatch):
     import planner.tasks as tasks
-    from tests.test_cli_solve import PROBLEMS
-
     def seen(task, on_record=None):
         raise _Seen(task)
 

@@ -78,6 +78,7 @@ def shipped():
     return out
 
 
+@pytest.mark.slow
 def test_loads_carry_the_weight_rocker_by_rocker(evaluations):
     half = 0.5 * ROVER.weight
     for t, ev in evaluations.items():
@@ -120,6 +121,7 @@ def test_load_moves_with_the_sign_of_the_rocker_moment(evaluations):
     assert np.all(np.abs(f - r) > 0.1)
 
 
+@pytest.mark.slow
 def test_a_nose_down_moment_presses_a_trenching_front_wheel_deeper():
     # The paper's soil: one trenching wheel pitches its rocker front down (docs/solver.md), so under a
     # free pivot the front wheel takes load and sinks deeper; a rear trenching wheel is unloaded.
@@ -137,6 +139,7 @@ def test_a_nose_down_moment_presses_a_trenching_front_wheel_deeper():
     assert np.all(ev["rear-right"]["z_t"] < static["z_t"])
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("exact", [True, False])
 def test_the_nlp_stage_at_the_equilibrium_sinkages_matches_the_evaluation_stage(exact):
     p = problem("rear-left")
@@ -167,6 +170,7 @@ def test_static_mode_keeps_the_lever_rule_and_front_equals_rear():
         assert np.allclose(front[k], ev[k], rtol=1e-12), k
 
 
+@pytest.mark.slow
 def test_the_shipped_front_and_rear_specs_solve_and_differ(shipped):
     (pf, rf), (pr, rr) = shipped["k10-front"], shipped["k10-rear"]
     assert pf.load_model == pr.load_model == "free-pivot"

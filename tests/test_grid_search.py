@@ -32,6 +32,7 @@ def ramp_problem() -> Problem:
                    weights=Weights(smoothness=0.05, energy=1e-3))
 
 
+@pytest.mark.slow
 def test_the_dynamic_programme_finds_the_best_of_all_grid_schedules():
     """Against plain enumeration of every (point, point, point) schedule with its rate limits."""
     p, shape = ramp_problem(), (4, 3, 2)
@@ -72,6 +73,7 @@ def test_no_feasible_grid_point_gives_an_infinite_objective():
     assert not g.found and g.objective == np.inf
 
 
+@pytest.mark.slow
 def test_the_continuation_lowers_the_exact_objective_of_the_polyline_spec(monkeypatch):
     """The shipped polyline spec (3 of its stations): its optimum lies against the 10 deg regime switch
     of the trench model (beta -> -10 deg); the smooth model at sharpness 1 stops short of it. The
@@ -94,6 +96,7 @@ def test_the_continuation_lowers_the_exact_objective_of_the_polyline_spec(monkey
     assert s.exact_objective < 0.97 * base.exact_objective
 
 
+@pytest.mark.slow
 def test_the_grid_schedule_is_returned_when_it_beats_the_nlp_on_the_exact_models():
     """The testbed under the paper reading: its exact optimum lies against the 10 deg switch, which the
     degree grid holds exactly (10.000 deg, 0.685 mm RMS); the NLP's continuation ends just short of it

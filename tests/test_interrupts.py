@@ -36,6 +36,7 @@ def leftovers(folder: Path) -> list[str]:
     return sorted(p.name for p in folder.rglob("*") if p.name.endswith(".tmp"))
 
 
+@pytest.mark.slow
 def test_sigint_while_ipopt_runs_stops_with_one_line_and_130(tmp_path):
     spec = tmp_path / "ramp.yaml"
     spec.write_text(RAMP.replace("stations: 21", "stations: 120"))  # the full NLP runs for seconds
@@ -56,6 +57,7 @@ def test_sigint_while_ipopt_runs_stops_with_one_line_and_130(tmp_path):
     assert "success" not in stdout and not out.exists()
 
 
+@pytest.mark.slow
 def test_sigterm_while_files_are_written_leaves_no_temporary_file_and_no_result_json(tmp_path):
     spec = tmp_path / "tiny.yaml"
     spec.write_text(TINY)

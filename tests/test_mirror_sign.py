@@ -62,6 +62,7 @@ def testbed():
     return p, plain, reached, schedule.solve(p, warm_start=neg)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["testbed", "depth-ramp"])
 def test_a_symmetric_problem_reports_the_non_negative_sign(name):
     p = _problem(name)
@@ -74,6 +75,7 @@ def test_a_symmetric_problem_reports_the_non_negative_sign(name):
     assert f_m == pytest.approx(r.solver.exact_objective, rel=schedule.MIRROR_RTOL)
 
 
+@pytest.mark.slow
 def test_the_negative_optimum_is_reported_as_its_positive_mirror(testbed):
     p, _plain, reached, reported = testbed
     u_neg, u = _u(reached), _u(reported)
@@ -86,6 +88,7 @@ def test_the_negative_optimum_is_reported_as_its_positive_mirror(testbed):
     assert reported.solver.exact_objective == schedule_objective(p, *u, exact=True)["objective"]
 
 
+@pytest.mark.slow
 def test_a_schedule_at_zero_slip_angle_at_some_stations_is_mirrored_whole():
     p = _problem("depth-ramp")  # beta_t 0 before the ramp, up to 5.7 deg along it
     neg = _negative_start(p, schedule.solve(p))
@@ -118,6 +121,7 @@ def test_the_warm_start_of_a_mirrored_result_restarts_at_the_mirror(testbed):
     np.testing.assert_allclose(_u(schedule.solve(p, warm_start=reported.warm_start)), u, rtol=0, atol=1e-12)
 
 
+@pytest.mark.slow
 def test_an_asymmetric_problem_is_not_mirrored():
     p = _problem("polyline")  # a target asymmetric about the trench axis
     r = schedule.solve(p)

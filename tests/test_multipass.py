@@ -36,6 +36,7 @@ def curved_route(n=13, length=0.3):
     return np.column_stack([0.05 + length * t, 0.03 * np.sin(2.5 * t)])
 
 
+@pytest.mark.slow
 def test_twenty_passes_conserve_volume_and_leave_every_slope_stable():
     """Issue 9: soil volume over the site conserved to 0.1 % after 20 passes (here to round-off)."""
     hm = HeightMap.flat((-0.1, 0.8), (-0.15, 0.45), 0.01)
@@ -77,6 +78,7 @@ def test_first_wheel_on_level_ground_leaves_the_trench_models_section():
     assert h0 == pytest.approx(float(static["sinkage"]), rel=1e-9)  # level ground: the static load
 
 
+@pytest.mark.slow
 def test_a_wheel_in_an_earlier_trench_sinks_from_its_floor():
     """Repeated passes deepen the trench, by less each time (the wheel meets less soil, the piles slide back)."""
     hm = HeightMap.flat((-0.3, 0.55), (-0.12, 0.42), 0.004)

@@ -74,6 +74,7 @@ def _write_slowly(path: str) -> None:
     atomic_write(path, write)
 
 
+@pytest.mark.slow
 def test_a_batch_worker_ended_by_its_timeout_leaves_no_temporary_file(tmp_path):
     # before: the pool's SIGTERM killed the worker at once, leaving .NAME.XXXX.tmp in the problem's folder
     # (seen after SIGINT of a batch: the pool stops its workers the same way)
@@ -121,7 +122,8 @@ def test_soil_file_numbers_read_as_in_specs(tmp_path):
 
 
 @pytest.mark.parametrize("text, match", [
-    ("a: " + "[" * 5000 + "]" * 5000 + "\n", "nested too deeply"),  # before: RecursionError traceback
+    pytest.param("a: " + "[" * 5000 + "]" * 5000 + "\n", "nested too deeply",  # before: RecursionError traceback
+                 marks=pytest.mark.slow),
     ("cohesion: 1\ncohesion: 2\n", "duplicate key"),  # before: the last one silently won
 ])
 def test_soil_file_yaml_errors_are_one_line(tmp_path, capsys, text, match):

@@ -112,6 +112,7 @@ def test_choose_stations_spreads_and_keeps_the_ends():
     assert np.all(np.diff(idx) > 0)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("status", ["success", "infeasible"])
 def test_write_plots_draws_every_figure_as_png(tmp_path, status):
     r = hand_result(status)
@@ -134,6 +135,7 @@ def test_a_result_without_stations_draws_nothing(tmp_path):
     assert read_result(paths["result.json"]).stations == []
 
 
+@pytest.mark.slow
 def test_result_json_is_written_last_and_a_stale_one_removed_first(tmp_path, result, monkeypatch):
     """An interrupt while the figures are drawn leaves no result.json (old or new) and no temporary file."""
     import planner.io

@@ -54,6 +54,7 @@ def test_every_shipped_spec_has_a_golden_value():
     assert sorted(golden) == sorted(p.stem for p in PROBLEMS)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("path", PROBLEMS, ids=lambda p: p.stem)
 def test_spec_gives_the_recorded_result(path):
     from planner.spec import load_problem

@@ -20,6 +20,8 @@ from planner.routes import KeepOut, RoutePlan, Site, plan_route
 from planner.routes.propagate import TerrainRover
 from planner.routes.traction import traction_table
 
+from helpers import footprint_points
+
 ROVER = presets.rover("k10-mini")
 SOIL = presets.soil("toyoura")  # traction on level ground up to ~9 deg with this wheel model
 # a check budget, not a time limit, ends each search: results do not depend on the machine's load
@@ -33,15 +35,6 @@ def dense(path: np.ndarray) -> np.ndarray:
     dyaw = (path[1:, 2] - path[:-1, 2] + math.pi) % (2 * math.pi) - math.pi
     mid[:, 2] = path[:-1, 2] + 0.5 * dyaw
     return np.vstack([path, mid])
-
-
-def footprint_points(pose, n=9):
-    """A grid of points covering the rover's plan-view rectangle at a pose (edges included)."""
-    x, y, yaw = pose
-    a, b = 0.5 * ROVER.wheelbase + ROVER.wheel.radius, 0.5 * (ROVER.track + ROVER.wheel.width)
-    u, v = np.meshgrid(np.linspace(-a, a, n), np.linspace(-b, b, n))
-    c, s = math.cos(yaw), math.sin(yaw)
-    return np.column_stack([x + u.ravel() * c - v.ravel() * s, y + u.ravel() * s + v.ravel() * c])
 
 
 def wheel_patch_points(pose, position, n=5):
@@ -69,6 +62,7 @@ def assert_clear_of_obstacles(plan, site):
             assert not Path(poly).contains_points(pts).any()
 
 
+@pytest.mark.slow
 def test_route_around_a_circle_and_a_polygon():
     site = Site((0.0, 2.0), (0.0, 1.2), circles=[(0.75, 0.6, 0.1)],
                 polygons=[[(1.2, 0.45), (1.3, 0.5), (1.3, 0.75), (1.2, 0.7)]])
@@ -90,6 +84,7 @@ def test_route_around_a_circle_and_a_polygon():
     assert plan.energy > 0 and plan.duration > plan.length / 0.1  # slip slows the rover below rim speed
 
 
+@pytest.mark.slow
 def test_controls_reproduce_the_path():
     site = Site((0.0, 2.0), (0.0, 1.4), circles=[(1.0, 0.7, 0.1)])
     plan = plan_route(site, KeepOut.flat(site.x_range, site.y_range, 0.01), ROVER, SOIL,
@@ -123,6 +118,7 @@ def trench_site():
     return Site((0.0, 2.0), (0.0, 1.4)), hm, hm0.z, cable
 
 
+@pytest.mark.slow
 def test_no_wheel_enters_the_trench_or_the_cable_corridor():
     site, hm, z0, cable = trench_site()
     keepout = KeepOut(hm, z0, trench_depth=0.005, pile_height=0.005, cable_route=cable, cable_half_width=0.05)
@@ -139,6 +135,7 @@ def test_no_wheel_enters_the_trench_or_the_cable_corridor():
             assert dist.min() > 0.05, (pose, p)
 
 
+@pytest.mark.slow
 def test_trenching_wheel_is_allowed_in_the_trench():
     site, hm, z0, _ = trench_site()
     keepout = KeepOut(hm, z0, trench_depth=0.005)
@@ -158,6 +155,7 @@ def test_trenching_wheel_is_allowed_in_the_trench():
             assert evaluate_height(hm, pts[:, 0], pts[:, 1]).min() >= -0.005
 
 
+@pytest.mark.slow
 def test_same_seed_same_route():
     site = Site((0.0, 2.0), (0.0, 1.4), circles=[(1.0, 0.7, 0.1)])
     keepout = KeepOut.flat(site.x_range, site.y_range, 0.01)
@@ -195,6 +193,7 @@ def slope_map(angle_deg):
     return HeightMap(hm0.x0, hm0.y0, hm0.spacing, ridge)
 
 
+@pytest.mark.slow
 def test_too_steep_slope_is_avoided():
     site = Site((0.0, 2.0), (0.0, 1.4))
     hm = slope_map(25.0)  # toyoura holds ~9 deg in the model
@@ -214,6 +213,7 @@ def test_too_steep_slope_is_avoided():
     assert plan.path[:, 1].max() > 0.8  # it went round the ridge's end, not over it
 
 
+@pytest.mark.slow
 def test_too_steep_everywhere_is_reported():
     site = Site((0.0, 1.6), (0.0, 1.2))
     hm0 = HeightMap.flat((0.0, 1.6), (0.0, 1.2), 0.02)

@@ -16,20 +16,11 @@ from planner.problem import Constraints, Interval, Problem, SolverOptions, Targe
 from planner.schedule import ScheduleSolver, schedule_objective, solve
 from planner.verify import verify
 
+from helpers import X4, Y, base_problem
+
 ROVER = presets.rover("k10-mini")
-Y = targets.lateral_grid(ROVER.wheel, points=41)
-X4 = (0.0, 0.01, 0.02, 0.03)
 #: A schedule point the exact models can dig on Toyoura sand with traction to spare.
 S_STAR, BETA_STAR, SD_STAR = 0.3, 20 * DEG, 0.6
-
-
-def base_problem(**kw) -> Problem:
-    args = dict(name="t", soil=presets.soil("toyoura"), rover=ROVER, trenching_wheel="rear-left", stations=X4,
-                speed=0.03, target=targets.depth_width_target(Y, X4, depth=0.01, width=0.06),
-                constraints=Constraints(traction_margin=0.5, slip_angle_t=Interval(0.0, 90 * DEG)),
-                solver=SolverOptions(multistart=3))
-    args.update(kw)
-    return Problem(**args)
 
 
 def reachable_problem(**kw) -> Problem:
@@ -47,6 +38,7 @@ def reachable():
     return p, solve(p)
 
 
+@pytest.mark.slow
 def test_reaches_a_target_the_exact_models_can_dig(reachable):
     p, r = reachable
     assert r.status == "success", r.message
@@ -58,6 +50,7 @@ def test_reaches_a_target_the_exact_models_can_dig(reachable):
     assert np.allclose(depth, evaluate(p, [S_STAR] * n, [BETA_STAR] * n, [SD_STAR] * n)["depth"], atol=0.3e-3)
 
 
+@pytest.mark.slow
 def test_traction_margin_and_bounds_hold_on_the_exact_models(reachable):
     p, r = reachable
     assert np.all(r.column("traction_margin") >= -p.solver.verify_tol)
@@ -111,6 +104,7 @@ def test_the_nlp_is_built_once_per_structure():
         ScheduleSolver(a).solve(c)
 
 
+@pytest.mark.slow
 def test_a_higher_traction_margin_never_lowers_the_objective():
     lo = solve(base_problem(constraints=Constraints(traction_margin=0.2, slip_angle_t=Interval(0, 90 * DEG))))
     hi = solve(base_problem(constraints=Constraints(traction_margin=2.0, slip_angle_t=Interval(0, 90 * DEG))))
@@ -122,6 +116,7 @@ def test_a_higher_traction_margin_never_lowers_the_objective():
     assert np.all(hi.column("net_traction") >= 2.0 - 1e-3)
 
 
+@pytest.mark.slow
 def test_rate_limits_hold_along_a_depth_ramp():
     x = tuple(np.linspace(0.0, 0.06, 7))
     limit = 30 * DEG                                                    # rad/s; dt = 0.33 s
@@ -138,6 +133,7 @@ def test_rate_limits_hold_along_a_depth_ramp():
     assert r.column("depth")[-1] > r.column("depth")[0] + 2e-3
 
 
+@pytest.mark.slow
 def test_paper_soil_cannot_keep_traction_and_says_why():
     # Seed paper Table I soil under 10 N per wheel: every wheel's pull is negative (docs/wheel.md, Physics check).
     p = base_problem(soil=presets.soil("icra2019"), constraints=Constraints(traction_margin=0.0))
@@ -147,6 +143,7 @@ def test_paper_soil_cannot_keep_traction_and_says_why():
     assert "driving wheels can pull at most" in r.message and " N" in r.message
 
 
+@pytest.mark.slow
 def test_fixed_sinkage_testbed_digs_at_the_fixed_sinkage():
     # The paper's testbed: the carriage holds the wheel at 15 mm and drives it (no traction constraint).
     p = base_problem(soil=presets.soil("icra2019"), sinkage_mode="fixed", fixed_sinkage=0.015,
@@ -167,6 +164,7 @@ def test_an_impossible_fixed_sinkage_is_infeasible_without_a_solve():
     assert r.solver.multistart_runs == 0
 
 
+@pytest.mark.slow
 def test_more_starts_never_worsen_the_objective():
     p = base_problem(target=targets.one_side_target(Y, X4, depth=0.01, width=0.05, pile_side="right"))
     one = solve(dataclasses.replace(p, solver=SolverOptions(multistart=1)))
@@ -196,6 +194,7 @@ def test_schedule_objective_is_the_nlp_objective(reachable):
     assert math.isfinite(schedule_objective(p, *u, exact=True)["objective"])
 
 
+@pytest.mark.slow
 def test_an_iteration_limit_is_reported_as_not_converged_not_as_a_result():
     r = solve(base_problem(solver=SolverOptions(multistart=1, max_iter=2)))
     assert r.status == "not-converged" and not r.success
@@ -285,6 +284,7 @@ def test_a_later_anchor_runs_a_grid_seed_only_from_a_clearly_better_basin():
     assert _other_basins(sp, score, grid, {"ok": False}, lay, 2, spread) == top
 
 
+@pytest.mark.slow
 def test_iterations_are_split_by_kind_of_run():
     """solver.iterations = one-station anchor runs + full NLP from the starts + refinement runs; a
     constant target's full run starts at its optimum, a ramp's does not; the split survives JSON."""
@@ -317,6 +317,7 @@ def _without_rough_runs(monkeypatch):
     monkeypatch.setattr(NLP, "run", lambda self, *a, rough=False, **k: run(self, *a, **k))
 
 
+@pytest.mark.slow
 def test_the_rough_first_run_is_a_stepping_stone(monkeypatch):
     """The first full run stops early (planner.nlp.ROUGH_TOL) when a continuation follows, and the
     schedule returned is as good as without that stop: same exact objective to IPOPT's tolerance.
@@ -332,6 +333,7 @@ def test_the_rough_first_run_is_a_stepping_stone(monkeypatch):
     assert rough.solver.exact_objective == pytest.approx(full.solver.exact_objective, rel=1e-6)
 
 
+@pytest.mark.slow
 def test_a_rough_run_that_stays_the_best_is_solved_to_tol(monkeypatch):
     """Without a continuation level to replace it, the stepping stone is re-solved warm to solver.tol:
     IPOPT's status is a full success and the objective the converged run's."""

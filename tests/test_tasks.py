@@ -4,8 +4,6 @@ from __future__ import annotations
 
 import json
 import math
-import subprocess
-import sys
 from dataclasses import replace
 from pathlib import Path
 
@@ -20,17 +18,12 @@ from dynamics.terrain import HeightMap, evaluate_height
 from planner.spec import SpecError
 from planner.tasks import load_task, plan_task, solve_task_file
 from planner.tasks.plots import TASK_FIGURES
-from tests.test_routes import footprint_points  # the rover's plan-view rectangle, sampled
+from helpers import footprint_points, run_cli  # the rover's plan-view rectangle, sampled; the CLI in a subprocess
 
 ROOT = Path(__file__).resolve().parents[1]
 PROBLEMS = ROOT / "problems"
 ROVER = rover("k10-mini")
 
-
-def run_cli(*args) -> subprocess.CompletedProcess:
-    code = "import sys; from planner.cli import main; sys.exit(main())"
-    return subprocess.run([sys.executable, "-c", code, *map(str, args)], capture_output=True, text=True, cwd=ROOT,
-                          env={"MPLBACKEND": "Agg", "OMP_NUM_THREADS": "1", "PATH": "/usr/bin:/bin"})
 
 
 @pytest.fixture(scope="module")
@@ -50,6 +43,7 @@ def across_route(hm: HeightMap, route: np.ndarray, half: float, n: int = 21) -> 
     return evaluate_height(hm, pts[..., 0], pts[..., 1])
 
 
+@pytest.mark.slow
 def test_shipped_cable_burial_is_completed_and_the_cover_holds_on_the_final_map(cable):
     result, paths, js, terrain = cable
     assert result.success and js["status"] == "success", js["message"]
@@ -87,6 +81,7 @@ def distance_to_route(points: np.ndarray, route: np.ndarray) -> np.ndarray:
     return np.linalg.norm(rel - t[..., None] * d[None, :, :], axis=2).min(axis=1)
 
 
+@pytest.mark.slow
 def test_no_wheel_of_a_backfill_pass_comes_over_the_laid_cable_on_the_shipped_route(cable):
     # The shipped route bends left, then right; its spoil goes on the outside of each bend, so each stretch's
     # backfill line runs on the outside of its bend (on the inside the front-right wheel came within 9 mm of
@@ -116,6 +111,7 @@ def driven(path) -> tuple[float, float]:
     return float(seg.sum()), float(seg[backward].sum())
 
 
+@pytest.mark.slow
 def test_the_shipped_cable_burial_runs_its_passes_back_and_forth_without_long_transits(cable):
     # The first transit runs from the start to the route's west end (1.12 m apart, round the block). Every other
     # transit between two passes of one stretch turns the rover onto the same line driven back (the lead poses
@@ -135,6 +131,7 @@ def test_the_shipped_cable_burial_runs_its_passes_back_and_forth_without_long_tr
     assert all(a != b for a, b in zip(digs[:2], digs[1:3])), digs  # the first stretch dug back and forth
 
 
+@pytest.mark.slow
 def test_the_shipped_cable_burial_books_every_planning_second_on_a_record_and_searches_its_dead_end_briefly(cable):
     # The records' timings add up to the task's: a transit tried for a pass and not driven is booked on that
     # pass. On main the 7 transits' OMPL times summed to 4.0 s of 24.4 s: backfill pass 7's nearest lead-in
@@ -158,6 +155,7 @@ def test_the_shipped_cable_burial_books_every_planning_second_on_a_record_and_se
     assert wasted <= 0.25 * budget  # on main: 2 runs x 300 000 checks on the dead end
 
 
+@pytest.mark.slow
 def test_a_task_result_reads_back_from_its_files_and_plot_redraws_its_figures(cable, tmp_path):
     from planner.cli import main
     from planner.run import read_any_result
@@ -180,6 +178,7 @@ def test_a_task_result_reads_back_from_its_files_and_plot_redraws_its_figures(ca
     assert main(["plot", str(paths["result.json"]), "--out", str(tmp_path / "x"), "--stations", "1"]) == 2
 
 
+@pytest.mark.slow
 def test_working_passes_record_their_schedules_and_depths(cable):
     _, _, js, _ = cable
     for p in js["passes"]:
@@ -205,6 +204,7 @@ def densify(path: np.ndarray, step: float = 0.005) -> np.ndarray:
     return np.array(out)
 
 
+@pytest.mark.slow
 def test_no_transit_crosses_an_obstacle_or_an_open_trench(cable):
     """Checked on the transits interpolated every 5 mm, not just their vertices, on the terrain of their time."""
     result, _, js, terrain = cable
@@ -254,6 +254,7 @@ def short_task(tmp_path, **changes) -> Path:
     return p
 
 
+@pytest.mark.slow
 def test_a_route_through_an_obstacle_is_infeasible_and_named(tmp_path):
     spec = short_task(tmp_path, site={"circles": [[0.25, 0.0, 0.05]]})
     res = run_cli("solve", spec, "--out", tmp_path / "out")
@@ -264,6 +265,7 @@ def test_a_route_through_an_obstacle_is_infeasible_and_named(tmp_path):
     assert "infeasible" in res.stdout and "\n" not in res.stdout.strip().splitlines()[0]
 
 
+@pytest.mark.slow
 def test_progress_on_a_task_is_a_line_per_step_as_it_is_done(tmp_path, capsys):
     from planner.cli import main
 
@@ -276,6 +278,7 @@ def test_progress_on_a_task_is_a_line_per_step_as_it_is_done(tmp_path, capsys):
         assert line.startswith(f"step {i}: {p['kind']}, ") and p["message"] in line
 
 
+@pytest.mark.slow
 def test_a_task_spec_in_a_batch_is_carried_out_by_the_task_planner(tmp_path):
     from planner.batch import run_batch
 
@@ -286,6 +289,7 @@ def test_a_task_spec_in_a_batch_is_carried_out_by_the_task_planner(tmp_path):
     assert json.loads((tmp_path / "batch" / "task" / "result.json").read_text())["task"] == "cable_burial"
 
 
+@pytest.mark.slow
 def test_a_depth_out_of_reach_within_the_pass_limit_is_infeasible_and_the_same_seed_repeats_it(tmp_path):
     task = load_task(short_task(tmp_path))
     a, b = plan_task(task), plan_task(task)
@@ -302,6 +306,7 @@ def test_a_depth_out_of_reach_within_the_pass_limit_is_infeasible_and_the_same_s
     assert [p["kind"] for p in da["passes"]] == ["transit", "dig"]
 
 
+@pytest.mark.slow
 def test_the_shipped_ramp_reaches_its_target(tmp_path):
     result, _ = solve_task_file(PROBLEMS / "ramp.yaml", tmp_path, plots=False)
     assert result.success, result.message
@@ -410,6 +415,7 @@ def wheel_depths(z0: np.ndarray, hm: HeightMap, poses: np.ndarray) -> dict:
             for pos, w in wheel_poses(ROVER, poses).items()}
 
 
+@pytest.mark.slow
 def test_a_lead_runs_in_the_pass_own_trench_and_is_accepted(tmp_path):
     run = lead_run(tmp_path)
     z_before = np.array(run.height_map.z)
@@ -423,6 +429,7 @@ def test_a_lead_runs_in_the_pass_own_trench_and_is_accepted(tmp_path):
     assert depth["rear-left"] < 1e-9 and depth["front-left"] < 1e-9
 
 
+@pytest.mark.slow
 def test_a_lead_over_an_earlier_trench_takes_the_other_direction(tmp_path):
     """The forward lead-in would take the left wheels over a trench dug before (north of the line's west end)."""
     run = lead_run(tmp_path, trenches=[(-0.40, -0.20, 0.25, 0.35)])
@@ -573,6 +580,7 @@ def dig_along(run, line):
     return run.working_pass("dig", line, target, lambda run_, rec: {})
 
 
+@pytest.mark.slow
 def test_a_pass_whose_wheels_would_enter_another_line_trench_fails_naming_the_wheel_and_where(after_line_a):
     """On main this pass was carried out (driven in reverse) with its front-right wheel through A's trench."""
     import copy
@@ -599,6 +607,7 @@ def test_a_pass_whose_wheels_would_enter_another_line_trench_fails_naming_the_wh
     assert [r.kind for r in run.records if r.kind != "transit"] == ["dig"]
 
 
+@pytest.mark.slow
 def test_a_pass_beside_another_line_trench_is_carried_out(after_line_a):
     """The same line 0.85 m further east: no wheel of it meets A's trench, ruts or spoil."""
     import copy
@@ -656,6 +665,7 @@ def test_a_lead_out_that_would_run_off_the_site_within_max_lead_does_not_send_th
     assert driven < 1.2 * np.hypot(*(np.asarray(rec.path)[0, :2] - start[:2])) + 0.05, driven
 
 
+@pytest.mark.slow
 def test_a_pass_whose_lead_out_is_blocked_after_it_is_undone_and_driven_the_other_way(tmp_path):
     """A post 4 cm beyond the front of the rover at the reverse pass's last station: no lead-out that way.
 
@@ -688,6 +698,7 @@ def test_a_pass_whose_lead_out_is_blocked_after_it_is_undone_and_driven_the_othe
         assert sum(r_.timing.get(part, 0.0) for r_ in run.records) == pytest.approx(run.timing[part], rel=1e-9), part
 
 
+@pytest.mark.slow
 def test_quick_transit_searches_too_small_to_conclude_are_searched_again_with_the_full_budget(tmp_path, monkeypatch):
     """A quick budget of a few checks concludes nothing: every direction is put back ("deferred") and then
     searched with the full budget in the nearest-first order, which gives the plan of full searches only."""

@@ -5,6 +5,8 @@ from __future__ import annotations
 import importlib.util
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parents[1]
 
 
@@ -15,6 +17,7 @@ def load_script():
     return mod
 
 
+@pytest.mark.slow
 def test_quick_run_writes_figures_and_doc(tmp_path, capsys):
     mod = load_script()
     doc = tmp_path / "trench.md"

@@ -62,6 +62,7 @@ def sample(request):
             mean_abs_dz(h0, s, beta, SMOOTH, model))
 
 
+@pytest.mark.slow
 def test_deviation_away_from_regime_boundaries(sample):
     """Issue 3 item 3: <= 0.3 mm mean |dz| away from the switches (measured, both readings: mean 0.005,
     max 0.12 mm)."""
@@ -72,6 +73,7 @@ def test_deviation_away_from_regime_boundaries(sample):
     assert dev[far].max() <= top and dev[far].mean() <= mean
 
 
+@pytest.mark.slow
 def test_deviation_near_regime_boundaries(sample):
     """Near a boundary the exact profile jumps (eq. 2 switches on); the blend deviates within bounds."""
     model, *_, dist, margin, dev = sample
@@ -82,6 +84,7 @@ def test_deviation_near_regime_boundaries(sample):
             assert sel.sum() > 50 and dev[sel].max() <= top and dev[sel].mean() <= mean, name
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("model", TRENCH_MODELS)
 def test_smooth_converges_to_exact_with_sharpness(model):
     h0, s = np.full(3, 0.015), np.array([0.5, 0.0, 0.9])
@@ -115,6 +118,7 @@ def test_smooth_depth_exceeds_h0_by_at_most_the_documented_amount(model):
     assert 0 < worst <= SMOOTH_DEPTH_EXCESS[model]  # the excess exists, and stays within what is documented
 
 
+@pytest.mark.slow
 def test_smooth_keeps_the_invariants(sample):
     model, h0, s, beta, *_ = sample
     res = evaluate_trench(SOIL, WHEEL, sinkage=h0, slip_ratio=s, slip_angle=beta, y_grid=(), ops=SMOOTH,

@@ -41,6 +41,7 @@ def grid(request):
     return dict(name=request.param, s=s, b=b, load=load, cf=cf, ref=ref, ref_at_cf=ref_at_cf, ok=ok)
 
 
+@pytest.mark.slow
 def test_most_of_the_grid_is_carried(grid):
     ok, s, load = grid["ok"], grid["s"], grid["load"]
     soil = SOILS[grid["name"]]
@@ -59,11 +60,13 @@ def test_most_of_the_grid_is_carried(grid):
     assert np.all((s[~ok] <= -1) | (s[~ok] >= 0.8))
 
 
+@pytest.mark.slow
 def test_reference_sinkage_balances_the_load(grid):
     ok, ref, load = grid["ok"], grid["ref"], grid["load"]
     assert np.max(np.abs(ref["Fz"] - load)[ok] / load[ok]) < 1e-9
 
 
+@pytest.mark.slow
 def test_closed_form_sinkage_and_load_balance(grid):
     ok, cf, ref, load = grid["ok"], grid["cf"], grid["ref"], grid["load"]
     rel = np.abs(cf["sinkage"] - ref["sinkage"]) / ref["sinkage"]
@@ -75,6 +78,7 @@ def test_closed_form_sinkage_and_load_balance(grid):
     assert np.max(np.abs(cf["Fz"] - load)[ok] / load[ok]) < 1e-3
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("key, rel, floor", [
     ("Fx", 0.01, 0.1), ("Fy", 0.01, 0.1), ("torque", 0.02, 0.005), ("bulldozing", 0.005, 1e-3),
     ("entry_angle", 0.005, 1e-6),

@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pytest
 from hypothesis import HealthCheck, Phase, example, given, settings
 from hypothesis import strategies as st
 
@@ -45,6 +46,7 @@ states = st.tuples(
 
 
 # each example builds new casadi Functions (new parameters): few examples, no shrinking, reproducible
+@pytest.mark.slow
 @settings(max_examples=60, deadline=None, derandomize=True, phases=[Phase.explicit, Phase.generate],
           suppress_health_check=[HealthCheck.too_slow])
 @given(soil=soils, wheel=wheels(), state=states, smooth=st.booleans(), slip_sinkage=st.booleans())

@@ -27,6 +27,7 @@ def test_public_names():
     assert MODELS == ("closed-form", "reference")
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("model", MODELS)
 @pytest.mark.parametrize("variant", sorted(VARIANTS))
 @pytest.mark.parametrize("name", sorted(SOILS))
@@ -122,6 +123,7 @@ def test_slip_sinkage_option():
     assert dyn["Fz"][3] > 10.5  # the deeper, slip-sunk wheel carries more than its static load
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("model", MODELS)
 def test_smooth_matches_exact_away_from_branch_points(model):
     # s = -0.35, not -0.3: the testbed soils' braking exponent switches at rho = cos(beta) (0.7 against
@@ -154,6 +156,7 @@ def _jacobian_check(f: ca.Function, x0: np.ndarray, rtol: float) -> None:
     np.testing.assert_allclose(analytic, fd, rtol=rtol, atol=rtol * np.abs(fd).max())
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("model", MODELS)
 @pytest.mark.parametrize("given", ["sinkage", "load"])
 def test_derivatives_match_finite_differences(model, given):
@@ -169,6 +172,7 @@ def test_derivatives_match_finite_differences(model, given):
             _jacobian_check(exact, np.array([x_given, s, b]), 1e-4)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("model, given", [("closed-form", "load"), ("reference", "sinkage")])
 def test_smooth_variant_is_c2_across_branch_points(model, given):
     """Second derivatives of the smooth outputs are continuous across s = 0 and beta = 0:

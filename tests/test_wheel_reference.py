@@ -21,6 +21,7 @@ def quadrature_function(s, panels, nodes, n):
     return ca.Function("f", [x], [ca.vertcat(*[out[k] for k in FORCES])]).map(n)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", sorted(SOILS))
 def test_quadrature_is_converged(name):
     """Default rule against four times the panels: within 1e-6 of each force's largest value."""

@@ -37,6 +37,7 @@ def test_exponent_range_is_checked():
         SAND.replace(sinkage_exponent=2.0, exponent_braking=1.0)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("model", MODELS)
 def test_braking_exponent_makes_the_wheel_sink_deeper(model):
     """A loosening law (n grows with |s|) carries less at a given depth: the sinkage from load grows."""
@@ -184,6 +185,7 @@ def test_lateral_softening_scales_the_stress(model):
         np.testing.assert_allclose(soft["torque"], factor * plain["torque"], rtol=1e-10)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("model", MODELS)
 def test_lateral_softening_sinks_the_wheel_only_at_a_slip_angle(model):
     kw = dict(slip_ratio=0.0, load=15.0, model=model)
@@ -245,6 +247,7 @@ def test_a_wheel_dragged_sideways_shears_along_its_heading_only_as_it_spins(mode
     np.testing.assert_allclose(on["Fy"], off["Fy"], rtol=1e-12)  # the lateral kinematics is untouched
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("variant", ["exact", "smooth"])
 def test_heading_shear_is_the_mean_over_the_rims_width(variant):
     """Each element across the width is sheared by the rim for at most its own crossing time eta / (v |sin beta|)."""

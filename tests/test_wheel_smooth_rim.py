@@ -95,6 +95,7 @@ def test_each_grouser_term_is_off_at_zero_height(variant):
         assert np.all(out["rotated_area"] == 0.0)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("variant", VARIANTS)
 @pytest.mark.parametrize("model", MODELS)
 def test_on_a_smooth_rim_the_grouser_parameters_change_nothing(variant, model):
@@ -109,6 +110,7 @@ def test_on_a_smooth_rim_the_grouser_parameters_change_nothing(variant, model):
     assert np.all(g1["Fx"][at60] > g0["Fx"][at60] + 0.3)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("variant", VARIANTS)
 def test_the_grousered_wheel_goes_continuously_to_the_smooth_one(variant):
     """Wheel forces converge linearly in h_g (every term is C1 there); the trench profile as sqrt(h_g)
@@ -139,6 +141,7 @@ def rim_shear(monkeypatch):
     wheel_function.cache_clear()
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("variant", VARIANTS)
 @pytest.mark.parametrize("model", MODELS)
 def test_a_grousered_wheel_differs_from_a_smooth_one_only_through_the_grouser_terms(variant, model, rim_shear):
