@@ -53,6 +53,8 @@ COMMANDS = {
     "plot": "Redraw the plots of a result.json.",
     "batch": "Solve many specs, folders and sweeps on a local process pool or on Dask.",
     "calibrate": "Fit soil parameters to measured single-wheel trials; write the soil file, report, plots.",
+    "screw": "Evaluate a Screw Drive Rover (or one screw unit): drawbar pull, lateral force, torque.",
+    "drill": "Evaluate a conical screw drill at a depth: torque, thrust, power.",
 }
 
 

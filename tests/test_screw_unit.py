@@ -23,7 +23,7 @@ from dynamics.screw.geometry import (
 )
 from dynamics.screw.params import ScrewUnit
 from dynamics.screw.presets import SCREW_UNITS, screw_unit
-from dynamics.screw.quadrature import integrate
+from dynamics.screw import quadrature
 from dynamics.screw.rover import (
     MODELS, SCREW_OUTPUTS, evaluate_screw, front_bulldozing, screw_function, screw_unit_state,
 )
@@ -198,8 +198,7 @@ def test_synthetic_drawbar_pull_is_the_outside_soils_axial_shear_whatever_the_fr
         f = synthetic.block_forces(fixed, FIG_3_23, c, theta, 0.5, 0.0, 1, EXACT, rear=rear)
         return f["F3"] * ca.sin(f["alpha3"])
 
-    direct = (integrate(lambda t: axial_shear(t, False), c.theta_m, c.theta_1, conventional.NODES)
-              + integrate(lambda t: axial_shear(t, True), c.theta_2, c.theta_m, conventional.NODES))
+    direct = quadrature.over_contact(axial_shear, c)
     axial = float(synthetic.synthetic_forces(fixed, FIG_3_23, c, 0.5, 0.0, 1, EXACT)["axial"])
     assert axial == pytest.approx(FIG_3_23.length / FIG_3_23.pitch * float(direct), rel=1e-9)
 
@@ -285,8 +284,7 @@ def test_quadrature_is_converged(model, monkeypatch):
     s = fig_3_20_soil()
     args = (s, UNIT, 0.012, 0.4, 5 * DEG)
     coarse = {k: float(v) for k, v in screw_unit_state(*args, model=model).items()}
-    monkeypatch.setattr(conventional, "NODES", 4 * conventional.NODES)
-    monkeypatch.setattr(synthetic, "NODES", 4 * synthetic.NODES)
+    monkeypatch.setattr(quadrature, "CONTACT_NODES", 4 * quadrature.CONTACT_NODES)
     fine = {k: float(v) for k, v in screw_unit_state(*args, model=model).items()}
     for k in SCREW_OUTPUTS:
         assert coarse[k] == pytest.approx(fine[k], rel=2e-3, abs=1e-6), k

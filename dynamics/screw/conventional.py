@@ -39,10 +39,8 @@ from ..params import Soil
 from ..stress import mobilised_fraction, normal_stress
 from .geometry import ellipse_radius, ellipse_semi_axis, envelope, profile_angle, shearing_distance
 from .params import ScrewUnit
+from . import quadrature
 from .quadrature import integrate
-
-#: Gauss-Legendre nodes per contact region (front, rear) and of each displacement integral.
-NODES = 12
 
 
 def travel_ratio(unit: ScrewUnit, slip, slip_angle, handedness: int):
@@ -71,7 +69,7 @@ def displacement(unit: ScrewUnit, c: Contact, theta, ratio):
     horizontal arc, a cos(t) per radian, times q). Smooth in the state: no
     blend needed.
     """
-    arc = integrate(lambda t: rim_speed(unit, t), theta, c.theta_1, NODES)
+    arc = integrate(lambda t: rim_speed(unit, t), theta, c.theta_1, quadrature.CONTACT_NODES)
     return arc - ratio * ellipse_semi_axis(unit) * (ca.sin(c.theta_1) - ca.sin(theta))
 
 
@@ -93,15 +91,13 @@ def stresses(soil: Soil, unit: ScrewUnit, c: Contact, theta, ratio, ops: Ops, *,
 
 def conventional_forces(soil: Soil, unit: ScrewUnit, c: Contact, slip, slip_angle, handedness: int,
                         ops: Ops) -> dict:
-    """Traction of one unit without its frontal bulldozing: axial, lateral (to +y), vertical [N], torque [N m].
+    """Traction of one unit without its frontal bulldozing: axial, lateral (to +y) [N], torque [N m].
 
     Axial F cos(eta) and lateral h F sin(eta) (eqs. 3.34, 3.37), F the traction
-    along n; vertical: b_s sin(eta) int (sigma cos xi + tau sin xi) R_E dtheta_s,
-    the load this sinkage carries; torque about the axis: the moment of tau
-    along the elliptic tangent, b_s sin(eta) R0 int tau (sin theta_s sin xi +
-    sin(eta) cos theta_s cos xi) R_E dtheta_s (the normal stress on the round
-    envelope is radial, so it has none); at eta = 90 deg (a circle) the
-    wheel's R0 int tau b_s R0 dtheta.
+    along n; torque about the axis: the moment of tau along the elliptic
+    tangent, b_s sin(eta) R0 int tau (sin theta_s sin xi + sin(eta) cos theta_s
+    cos xi) R_E dtheta_s (the normal stress on the round envelope is radial, so
+    it has none); at eta = 90 deg (a circle) the wheel's R0 int tau b_s R0 dtheta.
     """
     ratio = travel_ratio(unit, slip, slip_angle, handedness)
     eta = unit.slope_angle
@@ -112,15 +108,13 @@ def conventional_forces(soil: Soil, unit: ScrewUnit, c: Contact, slip, slip_angl
         xi = profile_angle(unit, theta)
         re = ellipse_radius(unit, theta)
         cx, sx = ca.cos(xi), ca.sin(xi)
-        return ca.vertcat((tau * cx - sigma * sx) * re, (sigma * cx + tau * sx) * re,
-                          tau * (ca.sin(theta) * sx + se * ca.cos(theta) * cx) * re)
+        return ca.vertcat((tau * cx - sigma * sx) * re, tau * (ca.sin(theta) * sx + se * ca.cos(theta) * cx) * re)
 
-    total = (integrate(lambda t: integrand(t, False), c.theta_m, c.theta_1, NODES)
-             + integrate(lambda t: integrand(t, True), c.theta_2, c.theta_m, NODES))
+    total = quadrature.over_contact(integrand, c)
     scale = shearing_length(unit) * se
     traction = scale * total[0]
-    return {"axial": traction * math.cos(eta), "lateral": handedness * traction * se, "vertical": scale * total[1],
-            "torque": scale * unit.flight_radius * total[2]}
+    return {"axial": traction * math.cos(eta), "lateral": handedness * traction * se,
+            "torque": scale * unit.flight_radius * total[1]}
 
 
-__all__ = ["NODES", "travel_ratio", "rim_speed", "displacement", "shearing_length", "stresses", "conventional_forces"]
+__all__ = ["travel_ratio", "rim_speed", "displacement", "shearing_length", "stresses", "conventional_forces"]

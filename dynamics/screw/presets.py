@@ -36,7 +36,7 @@ Borers (Table 5.5)
 from __future__ import annotations
 
 from ..params import DEG, GRAVITY
-from ..presets import _get
+from ..presets import SOILS, _get
 from .params import Borer, CavitySoil, DrillScrew, ScrewUnit
 
 _TABLE_3_4 = "Nagaoka, PhD dissertation 2011, Table 3.4 (length from Fig. 4.2; c5 from Fig. 3.23; mu, K0 from 5.5.3)"
@@ -79,8 +79,17 @@ def drill_screw(name: str) -> DrillScrew:
 
 
 def cavity_soil(name: str) -> CavitySoil:
-    """Cavity-expansion soil preset by name."""
-    return _get(CAVITY_SOILS, "soil", name)
+    """Cavity-expansion soil by name: a preset of :data:`CAVITY_SOILS`, or a wheel-soil preset of
+    :data:`dynamics.presets.SOILS` with its friction angle, cohesion and density and the nominal quartz
+    sand's elastic constants (:meth:`CavitySoil.from_soil`)."""
+    if name not in SOILS or name in CAVITY_SOILS:
+        return _get({**CAVITY_SOILS, **SOILS}, "soil", name)  # the allowed names of both tables if unknown
+    nominal = CAVITY_SOILS["quartz-sand"]
+    return CavitySoil.from_soil(SOILS[name], at_rest_ratio=nominal.at_rest_ratio,
+                                plastic_volume_change=nominal.plastic_volume_change,
+                                poisson_ratio=nominal.poisson_ratio, youngs_modulus=nominal.youngs_modulus,
+                                wall_friction=nominal.wall_friction,
+                                source=f"{SOILS[name].source}; elastic constants of {nominal.source}")
 
 
 def borer(name: str) -> Borer:

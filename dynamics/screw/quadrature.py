@@ -12,6 +12,10 @@ import functools
 
 import numpy as np
 
+#: Gauss-Legendre nodes per contact region (front, rear) of a screw unit, and of each displacement integral
+#: (read at call time: tests/test_screw_unit.py checks convergence against four times as many).
+CONTACT_NODES = 12
+
 
 @functools.lru_cache(maxsize=None)
 def _unit_rule(n: int) -> tuple[tuple[float, ...], tuple[float, ...]]:
@@ -30,3 +34,13 @@ def rule(lo, hi, n: int) -> list[tuple[object, object]]:
 def integrate(f, lo, hi, n: int):
     """int_lo^hi f(theta) dtheta by the n-point rule; f maps a node to an expression."""
     return sum(w * f(t) for t, w in rule(lo, hi, n))
+
+
+def over_contact(f, c):
+    """int over a unit's contact [theta_2, theta_1] of f(theta, rear), split at the stress peak theta_m.
+
+    ``c`` a :class:`dynamics.contact.Contact`; ``rear`` tells f which region
+    (the Wong-Reece stress is written per region); :data:`CONTACT_NODES` per region.
+    """
+    return (integrate(lambda t: f(t, False), c.theta_m, c.theta_1, CONTACT_NODES)
+            + integrate(lambda t: f(t, True), c.theta_2, c.theta_m, CONTACT_NODES))

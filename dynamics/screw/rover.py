@@ -17,7 +17,7 @@ of eqs. 3.34, 3.37): at alpha = 0 their lateral forces cancel.
 Outputs (:data:`SCREW_OUTPUTS`, SI): sinkage h [m], entry_angle theta_sf and
 exit_angle theta'_sr [rad], Fx drawbar pull along x including the bulldozing
 [N], Fy lateral force to the right [N], Fz the vertical load the sinkage
-carries [N], torque the driving torque about the axis [N m] (summed over the
+carries, the same in both models (:func:`envelope_load`) [N], torque the driving torque about the axis [N m] (summed over the
 rover's two units), bulldozing the front caps' resistance 2 r0 B >= 0 [N].
 """
 
@@ -31,11 +31,14 @@ import numpy as np
 
 from ..branching import EXACT, Ops
 from ..bulldozing import bulldozing_per_width
+from ..contact import Contact
 from ..errors import InputError, ParameterError, check_range
 from ..params import DEG, Soil
+from ..stress import normal_stress
+from . import quadrature
 from .arrays import broadcast_inputs, map_outputs
 from .conventional import conventional_forces
-from .geometry import bulldozing_depth, max_sinkage, running_sinkage, unit_contact
+from .geometry import bulldozing_depth, envelope, max_sinkage, running_sinkage, unit_contact
 from .params import ScrewUnit
 from .synthetic import check_not_self_locking, synthetic_forces
 
@@ -67,6 +70,20 @@ def front_bulldozing(soil: Soil, unit: ScrewUnit, sinkage, slip_angle, ops: Ops)
     return magnitude * ca.cos(slip_angle), magnitude * ca.sin(slip_angle), magnitude
 
 
+def envelope_load(soil: Soil, unit: ScrewUnit, c: Contact, ops: Ops):
+    """b R0 int sigma cos(theta) dtheta [N]: the vertical load the envelope's normal stress carries at this sinkage.
+
+    A property of the sinkage, not of a model's reading of the shear, so both
+    models report it (the shear's vertical part is left out, as the wheel's
+    load is dominated by sigma).
+    """
+    def f(theta, rear):
+        return normal_stress(soil, envelope(unit), c, theta, ops, rear=rear) * ca.cos(theta)
+
+    total = quadrature.over_contact(f, c)
+    return unit.length * unit.flight_radius * total
+
+
 def screw_unit_state(soil: Soil, unit: ScrewUnit, sinkage, slip, slip_angle=0.0, *, handedness: int = 1,
                      model: str = "conventional", ops: Ops = EXACT) -> dict:
     """One unit's outputs (keys :data:`SCREW_OUTPUTS`) at static sinkage h0 [m], slip s [-], slip angle alpha [rad].
@@ -86,7 +103,7 @@ def screw_unit_state(soil: Soil, unit: ScrewUnit, sinkage, slip, slip_angle=0.0,
     f = _FORCES[model](soil, unit, c, slip, slip_angle, handedness, ops)
     bx, by, b = front_bulldozing(soil, unit, h, slip_angle, ops)
     return {"sinkage": h, "entry_angle": c.theta_1, "exit_angle": c.theta_2, "Fx": f["axial"] - bx,
-            "Fy": f["lateral"] + by, "Fz": f["vertical"], "torque": f["torque"], "bulldozing": b}
+            "Fy": f["lateral"] + by, "Fz": envelope_load(soil, unit, c, ops), "torque": f["torque"], "bulldozing": b}
 
 
 def screw_rover_state(soil: Soil, unit: ScrewUnit, sinkage, slip, slip_angle=0.0, *, model: str = "conventional",

@@ -37,9 +37,9 @@ from ..contact import Contact
 from ..errors import check_range
 from ..params import DEG, Soil
 from ..stress import mobilised_fraction, normal_stress
-from .conventional import NODES
 from .geometry import envelope
 from .params import ScrewUnit
+from . import quadrature
 from .quadrature import integrate
 
 #: Blend width of the smooth norms of the block's velocity [m/rad].
@@ -73,7 +73,7 @@ def block_displacement(unit: ScrewUnit, c: Contact, theta, slip, slip_angle, han
     """j(theta) [m]: the path length of eq. (3.46)'s velocity from the entry angle to theta (eq. 3.28)."""
     def speed(t):
         return ops.norm(block_velocity(unit, t, slip, slip_angle, handedness), LENGTH_WIDTH)
-    return integrate(speed, theta, c.theta_1, NODES)
+    return integrate(speed, theta, c.theta_1, quadrature.CONTACT_NODES)
 
 
 def block_forces(soil: Soil, unit: ScrewUnit, c: Contact, theta, slip, slip_angle, handedness: int, ops: Ops, *,
@@ -95,15 +95,14 @@ def block_forces(soil: Soil, unit: ScrewUnit, c: Contact, theta, slip, slip_angl
 
 
 def synthetic_forces(soil: Soil, unit: ScrewUnit, c: Contact, slip, slip_angle, handedness: int, ops: Ops) -> dict:
-    """Traction of one unit without its frontal bulldozing: axial, lateral (to +y), vertical [N], torque [N m].
+    """Traction of one unit without its frontal bulldozing: axial, lateral (to +y) [N], torque [N m].
 
     Per radian (eqs. 3.47-3.52, R = (R0 + r0) / 2):
     axial N cos(eta) - (F0 + F1 + F2) sin(eta); lateral along h y,
     ((F0 + F1 + F2) cos(eta) + N sin(eta)) cos(theta) - sigma r0 p sin(theta)
     (the compaction resistance on the cylinder; the seed prints sin xi, see
     docs/screw.md); torque N R sin(eta) + (F0 + F2) R cos(eta) + F1 r0 cos(eta);
-    all times the n_t = b / p turns in contact. Vertical: the envelope's load,
-    b R0 int sigma cos(theta) dtheta (the blocks' weight is not in the model).
+    all times the n_t = b / p turns in contact.
     """
     check_not_self_locking(unit)
     eta, r0, R = unit.slope_angle, unit.cylinder_radius, unit.mean_radius
@@ -116,9 +115,7 @@ def synthetic_forces(soil: Soil, unit: ScrewUnit, c: Contact, slip, slip_angle, 
         axial = f["N"] * ce - friction * se
         lateral = (friction * ce + f["N"] * se) * ca.cos(theta) - f["sigma"] * r0 * unit.pitch * ca.sin(theta)
         torque = f["N"] * R * se + (f["F0"] + f["F2"]) * R * ce + f["F1"] * r0 * ce
-        return ca.vertcat(axial, lateral, f["sigma"] * ca.cos(theta), torque)
+        return ca.vertcat(axial, lateral, torque)
 
-    total = (integrate(lambda t: integrand(t, False), c.theta_m, c.theta_1, NODES)
-             + integrate(lambda t: integrand(t, True), c.theta_2, c.theta_m, NODES))
-    return {"axial": turns * total[0], "lateral": handedness * turns * total[1],
-            "vertical": unit.length * unit.flight_radius * total[2], "torque": turns * total[3]}
+    total = quadrature.over_contact(integrand, c)
+    return {"axial": turns * total[0], "lateral": handedness * turns * total[1], "torque": turns * total[2]}

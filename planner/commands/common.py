@@ -1,4 +1,4 @@
-"""What the sub-commands share: :class:`UsageError` and the one-wheel arguments (``wheel`` and ``profile``)."""
+"""What the sub-commands share: the one-wheel arguments (``wheel`` and ``profile``) and the smooth-variant ones."""
 
 from __future__ import annotations
 
@@ -21,6 +21,11 @@ def add_wheel_state_arguments(p: argparse.ArgumentParser, *, slip_angle_required
                    default=None if slip_angle_required else 0.0,
                    help="slip angle beta [deg] in [-90, 90], > 0 wheel turned right of travel"
                    + ("" if slip_angle_required else " (default 0)"))
+    add_smooth_arguments(p)
+
+
+def add_smooth_arguments(p: argparse.ArgumentParser) -> None:
+    """--smooth and --sharpness K (read back by :func:`ops_from_args`)."""
     p.add_argument("--smooth", action="store_true", help="smooth (C2) variant instead of the exact one")
     p.add_argument("--sharpness", type=float, metavar="K",
                    help=f"sharpness of the smooth variant in [{SHARPNESS_MIN:g}, {SHARPNESS_MAX:g}] (default 1)")
