@@ -114,7 +114,7 @@ def test_the_testbed_fit_list_is_the_one_the_preset_and_the_readme_name():
 
     fit_list = ",".join(TESTBED_FIT)
     assert f"--fit {fit_list}" in soil("testbed-calibrated").source.replace(",\n", ",")
-    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+    readme = (Path(__file__).resolve().parents[1] / "docs" / "calibration.md").read_text()
     assert f"--fit {fit_list} " in readme
 
 

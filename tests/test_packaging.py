@@ -53,3 +53,36 @@ def test_the_console_script_runs_as_a_module():
     out = subprocess.run([sys.executable, "-m", "planner.cli", "--version"], capture_output=True, text=True,
                          cwd="/", check=True)
     assert out.stdout.strip() == f"trenchplan {planner.__version__}"
+
+
+def test_the_readme_is_a_first_page_that_starts_with_the_two_commands():
+    text = (ROOT / "README.md").read_text()
+    assert len(text.splitlines()) <= 200
+    blocks = re.findall(r"```bash\n(.*?)\n```", text, re.S)
+    install_run, install_test = blocks[0], blocks[1]
+    assert "pip install ." in install_run and "trenchplan solve problems/" in install_run
+    spec = re.search(r"trenchplan solve (problems/\S+\.yaml)", install_run).group(1)
+    assert (ROOT / spec).is_file()
+    assert "pip install -e '.[test]'" in install_test and "pytest" in install_test
+    assert not re.search(r"\bissue \d+|\(issue|20\d\d-\d\d-\d\d", text), "issue numbers or dated notes in the README"
+    for link in re.findall(r"\]\(([^)#]+)(?:#[^)]*)?\)", text):
+        if "://" not in link:
+            assert (ROOT / link).exists(), f"the README links to {link}, which does not exist"
+
+
+def test_the_docs_link_only_to_files_that_exist():
+    for doc in (ROOT / "docs").glob("*.md"):
+        for link in re.findall(r"\]\(([^)#]+)(?:#[^)]*)?\)", doc.read_text()):
+            if "://" not in link:
+                assert (doc.parent / link).exists(), f"{doc.name} links to {link}, which does not exist"
+
+
+@pytest.mark.slow
+def test_the_readme_python_example_runs(monkeypatch):
+    """The README's Python block, run as written from the repository root (it solves problems/k10-rear.yaml)."""
+    code = re.search(r"```python\n(.*?)\n```", (ROOT / "README.md").read_text(), re.S).group(1)
+    assert len(code.splitlines()) <= 12
+    monkeypatch.chdir(ROOT)
+    scope: dict = {}
+    exec(compile(code, "README.md", "exec"), scope)
+    assert scope["result"].status == "success" and scope["again"].status == "success"
