@@ -54,7 +54,8 @@ import numpy as np
 
 from .errors import ParameterError, check_range
 from .params import Rover, Soil
-from .rover import WHEEL_POSITIONS, is_front, terrain_loads, wheel_x, wheel_y
+from .paths import centre_poses_for, path_headings, wheel_poses  # noqa: F401 - re-exported (their old home)
+from .rover import WHEEL_POSITIONS, is_front, terrain_loads
 from .terrain import HeightMap, project_to_path
 from .trench import DEFAULT_TRENCH_MODEL, evaluate_trench
 from .wheel import evaluate_wheel
@@ -79,39 +80,6 @@ _NEIGHBOURS = ((1, 0), (-1, 0), (0, 1), (0, -1), (1, 1), (1, -1), (-1, 1), (-1, 
 def site_volume(height_map: HeightMap, datum: float = 0.0) -> float:
     """Soil volume above ``datum`` [m^3] on the node grid, sum (z - datum) spacing^2 (node-centred cells)."""
     return float(np.sum(height_map.z - datum)) * height_map.spacing ** 2
-
-
-def _unit(heading):
-    """Forward (cos, sin) and right-of-travel (sin, -cos) unit vectors of headings [rad]."""
-    c, s = np.cos(heading), np.sin(heading)
-    return np.stack([c, s], axis=-1), np.stack([s, -c], axis=-1)
-
-
-def path_headings(path_xy) -> np.ndarray:
-    """Heading [rad] of a polyline at each vertex: the tangent of the neighbouring vertices (central)."""
-    p = np.asarray(path_xy, dtype=float)
-    d = np.gradient(p, axis=0)
-    return np.arctan2(d[:, 1], d[:, 0])
-
-
-def wheel_poses(rover: Rover, centre_poses) -> dict[str, np.ndarray]:
-    """Position -> (N, 2) wheel-contact points [m] of a rover at ``centre_poses`` (N, 3) [x, y, heading]."""
-    c = np.asarray(centre_poses, dtype=float)
-    fwd, right = _unit(c[:, 2])
-    return {p: c[:, :2] + wheel_x(rover, p) * fwd + wheel_y(rover, p) * right for p in WHEEL_POSITIONS}
-
-
-def centre_poses_for(rover: Rover, position: str, wheel_path) -> np.ndarray:
-    """Rover centre poses (N, 3) [x, y, heading] that put wheel ``position`` on ``wheel_path`` (N, 2) [m].
-
-    The heading is the path's tangent (:func:`path_headings`): the rover travels
-    along the path, the trenching wheel's slip angle turns the wheel, not the body.
-    """
-    p = np.asarray(wheel_path, dtype=float)
-    heading = path_headings(p)
-    fwd, right = _unit(heading)
-    xy = p - wheel_x(rover, position) * fwd - wheel_y(rover, position) * right
-    return np.column_stack([xy, heading])
 
 
 @dataclass(frozen=True)

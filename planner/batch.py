@@ -109,7 +109,7 @@ from planner.io import atomic_write_json, atomic_write_text, check_output_dir, r
 from planner.log import level as log_level, worker_to_stderr
 from planner.problem import Problem
 from planner.schedule import ScheduleSolver, structure_key
-from planner.spec_loader import leading_comment, read_spec_text, read_yaml_text
+from planner.spec.reading import leading_comment, read_spec_text, read_yaml_text
 from planner.sweep import dump_point, expand_sweep, is_sweep
 from planner.tasks.result import TaskResult
 

@@ -602,7 +602,7 @@ def calibrate_file(trials_path: str, wheel: Wheel, base: Soil, names, out: str, 
     stderr with a line per start and per left-out angle; None: when stderr is a
     terminal.
 
-    Files (atomically): ``out`` (the fitted soil, :mod:`planner.soil_file`),
+    Files (atomically): ``out`` (the fitted soil, :mod:`planner.spec.soil`),
     ``<out stem>_report.md``, ``<out stem>_parity.png``,
     ``<out stem>_force_slip.png``. Every place is checked before the fit, and
     the soil file is written last (an interrupted run leaves no fitted soil
@@ -611,7 +611,7 @@ def calibrate_file(trials_path: str, wheel: Wheel, base: Soil, names, out: str, 
     from pathlib import Path
 
     from planner.io import atomic_savefig, atomic_write_text, check_output_file
-    from planner.soil_file import write_soil_file
+    from planner.spec.soil import write_soil_file
 
     outp = Path(out)
     stem = outp.with_suffix("")

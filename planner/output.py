@@ -13,7 +13,6 @@ import csv
 import io
 import json
 import math
-import dataclasses
 from dataclasses import fields
 from pathlib import Path
 
@@ -23,7 +22,7 @@ from planner.io import atomic_write_json, atomic_write_text, check_output_dir, r
 from planner.plots import write_plots
 from planner.problem import Problem, with_overrides
 from planner.result import Result, Station
-from planner.spec import load_problem
+from planner.spec.loader import load_problem
 from planner.tasks.result import is_task_result_data
 
 RESULT_JSON = "result.json"

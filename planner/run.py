@@ -25,7 +25,8 @@ from planner.output import read_result_data, result_from_data, solve_problem
 from planner.plots import write_plots
 from planner.problem import Problem, with_overrides
 from planner.result import Result
-from planner.spec_loader import is_task_data, parse_spec, read_spec_data
+from planner.spec.loader import parse_spec
+from planner.spec.reading import is_task_data, read_spec_data
 from planner.tasks import Task, solve_task, task_from_data
 from planner.tasks.files import task_result_from_files
 from planner.tasks.plots import write_task_plots

@@ -33,7 +33,8 @@ from typing import Any
 
 import yaml
 
-from planner.spec import SpecError
+from planner.errors import SpecError
+from planner.spec.reading import read_yaml_file
 
 _SEGMENT = re.compile(r"^([A-Za-z_][A-Za-z0-9_]*)((?:\[\d+\])*)$")
 _SWEEP_KEYS = ("name", "base", "set", "grid")
@@ -164,8 +165,6 @@ def expand_sweep(data: dict, source: str = "<sweep>") -> Sweep:
 
 
 def _base(base: Any, source: str) -> dict:
-    from planner.spec_loader import read_yaml_file
-
     if isinstance(base, dict):
         return copy.deepcopy(base)
     if not isinstance(base, str):

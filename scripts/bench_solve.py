@@ -44,7 +44,7 @@ import numpy as np
 
 from dynamics import presets
 from dynamics.params import DEG
-from planner import targets
+from planner.spec import targets
 from planner.problem import Constraints, Interval, Problem, SolverOptions, Weights
 from planner.grid_search import grid_search
 from planner.nlp import NLP, ipopt_options, nlp_options, smoothness, station_function, structure_key

@@ -243,7 +243,7 @@ def test_dask_needs_dask_installed(tmp_path, monkeypatch):
 
 
 def test_shipped_sweeps_expand_to_valid_specs():
-    from planner.spec_loader import read_yaml_file
+    from planner.spec.reading import read_yaml_file
 
     sweeps = sorted((ROOT / "problems" / "sweeps").glob("*.yaml"))
     assert sweeps

@@ -13,7 +13,7 @@ from dynamics.presets import soil, wheel
 from planner.calibrate import (FIT_RANGES, CalibrationInputError, FitSettings, Trials, fit, load_trials,
                                lowest_sinkage, predict, rms_rows, within_exponent_limit)
 from planner.cli import main
-from planner.soil_file import SoilFileError, load_soil_file, soil_from_argument, write_soil_file
+from planner.spec.soil import SoilFileError, load_soil_file, soil_from_argument, write_soil_file
 
 ROOT = Path(__file__).resolve().parents[1]
 TRIALS = ROOT / "data" / "wheel_testbed_trials.csv"

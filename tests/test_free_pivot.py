@@ -15,7 +15,7 @@ from dynamics import presets
 from dynamics import rover as rv
 from dynamics.params import DEG
 from dynamics.wheel import evaluate_wheel
-from planner import targets
+from planner.spec import targets
 from planner.evaluation import evaluate, stage_key
 from planner.problem import Constraints, Problem
 from planner.schedule import solve

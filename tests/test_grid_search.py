@@ -9,7 +9,7 @@ import pytest
 
 from dynamics import presets
 from dynamics.params import DEG
-from planner import targets
+from planner.spec import targets
 from planner.evaluation import grid_evaluation, station_objective, station_penalty
 from planner.grid_search import grid_axes, grid_search
 from planner.nlp import schedule_objective

@@ -18,7 +18,7 @@ from planner.batch import BatchError, in_pool_worker, run_batch
 from planner.calibrate import CalibrationInputError, load_trials
 from planner.cli import main
 from planner.io import atomic_write
-from planner.soil_file import SoilFileError, load_soil_file
+from planner.spec.soil import SoilFileError, load_soil_file
 from planner.spec import SpecError
 from planner.sweep import MAX_SWEEP_POINTS, expand_sweep
 

@@ -10,7 +10,7 @@ import pytest
 
 from dynamics import presets
 from dynamics.params import DEG
-from planner import targets
+from planner.spec import targets
 from planner.evaluation import evaluate
 from planner.problem import Constraints, Interval, Problem, SolverOptions, Target, Weights
 from planner.schedule import ScheduleSolver, schedule_objective, solve

@@ -5,7 +5,7 @@ import pytest
 
 from dynamics import presets
 from dynamics.params import DEG
-from planner import targets
+from planner.spec import targets
 from planner.evaluation import stage_key
 from planner.problem import Problem
 from planner.stage import (STAGE_OUTPUTS, eval_stage, grid_weights, nlp_stage, profile_cost_function,

@@ -12,7 +12,7 @@ from dynamics.errors import InputError
 from dynamics.params import DEG
 from planner.problem import INF, Problem
 from planner.spec import SpecError, load_spec, load_spec_text, parse_spec
-from planner.spec_loader import _Loader  # the YAML 1.2 float reader the specs are loaded with
+from planner.spec.reading import _Loader  # the YAML 1.2 float reader the specs are loaded with
 
 BASE = """
 # Rear wheel digs a flat 12 mm trench on lunar simulant.

@@ -8,7 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from dynamics import presets
-from planner import targets as tg
+from planner.spec import targets as tg
 from planner.spec import parse_spec
 
 Y = np.linspace(-0.09, 0.09, 181)

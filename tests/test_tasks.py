@@ -388,7 +388,7 @@ def lead_run(tmp_path, trenches=(), cable=None):
 
 
 def lead_dig(run):
-    from planner.targets import lateral_grid, one_side_target
+    from planner.spec.targets import lateral_grid, one_side_target
 
     def target(path, direction):
         return one_side_target(lateral_grid(ROVER.wheel), [0.0] * len(path), depth=0.01, width=0.05,
@@ -487,7 +487,8 @@ def test_a_constant_offset_backfill_line_crosses_the_cable_at_a_bend_towards_its
     # the wheels' positions: every station then clears the corridor, by the pass's own check.
     from dynamics.multipass import centre_poses_for
     from planner.tasks.cable import backfill_offsets
-    from planner.tasks.work import TaskRun, extend, resample, right_normals
+    from dynamics.paths import extend, resample, right_normals
+    from planner.tasks.work import TaskRun
 
     task = load_task(PROBLEMS / "cable-burial.yaml")
     run = TaskRun(task)
@@ -571,7 +572,7 @@ def after_line_a(tmp_path_factory):
 
 
 def dig_along(run, line):
-    from planner.targets import lateral_grid, one_side_target
+    from planner.spec.targets import lateral_grid, one_side_target
 
     def target(path, direction):
         return one_side_target(lateral_grid(ROVER.wheel), [0.0] * len(path), depth=0.01, width=0.05,

@@ -10,7 +10,7 @@ from dynamics import rover as rv
 from dynamics.params import DEG
 from dynamics.trench import evaluate_trench
 from dynamics.wheel import evaluate_wheel
-from planner import targets
+from planner.spec import targets
 from planner.evaluation import evaluate
 from planner.problem import Constraints, Interval, Problem
 from planner.verify import verify

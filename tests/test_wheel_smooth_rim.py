@@ -18,7 +18,7 @@ from dynamics.stress import grouser_stress_factor
 from dynamics.trench import evaluate_trench
 from dynamics.wheel import MODELS, WHEEL_OUTPUTS, evaluate_wheel, wheel_function
 from planner.cli import main
-from planner.soil_file import write_soil_file
+from planner.spec.soil import write_soil_file
 
 SAND = soil("testbed-calibrated")  # the grouser thrust at the top of its range, chi = 1
 GROUSERED = wheel("k10-testbed")

@@ -44,7 +44,7 @@ def run(args: argparse.Namespace) -> int:
     from planner.calibrate import FitSettings, calibrate_file
     from planner.commands.common import UsageError
     from planner.io import check_output_file
-    from planner.soil_file import soil_from_argument
+    from planner.spec.soil import soil_from_argument
 
     check_output_file(args.out, "--out", (".yaml", ".yml"))  # before any work
 

@@ -28,7 +28,7 @@ def run(args: argparse.Namespace) -> int:
     from dynamics.params import DEG
     from dynamics.presets import wheel
     from dynamics.trench import DEFAULT_TRENCH_MODEL, sinkage_for_load, trench_profile
-    from planner.soil_file import soil_from_argument
+    from planner.spec.soil import soil_from_argument
 
     if args.out is not None:  # before any work
         check_output_file(args.out, "--out", FIGURE_SUFFIXES)

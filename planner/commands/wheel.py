@@ -46,7 +46,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     from dynamics.params import DEG
     from dynamics.presets import wheel
-    from planner.soil_file import soil_from_argument
+    from planner.spec.soil import soil_from_argument
     from dynamics.wheel import evaluate_wheel
 
     ops = ops_from_args(args, "wheel")

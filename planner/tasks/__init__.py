@@ -23,7 +23,8 @@ import numpy as np
 from planner.errors import SpecError
 from planner.io import check_output_dir
 from planner.problem import with_overrides
-from planner.spec_loader import read_spec_data, validate_spec
+from planner.spec.loader import validate_spec
+from planner.spec.reading import read_spec_data
 from planner.tasks.cable import plan_cable_burial
 from planner.tasks.files import task_result_from_files, write_task_result
 from planner.tasks.ramp import plan_ramp

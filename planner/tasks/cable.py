@@ -19,11 +19,11 @@ prolonged beyond its ends; ``limits.dig_passes`` and ``limits.backfill_passes``
 count per stretch); the lay step lays the whole cable at once.
 
 Dig pass target (remaining depth per station, relative to the floor the
-trenching wheel meets): a one-side trench (:func:`planner.targets.one_side_target`)
+trenching wheel meets): a one-side trench (:func:`planner.spec.targets.one_side_target`)
 ``trench_width`` wide with its flat bottom diameter + 4 mm, the spoil on the
 stretch's side of the route (mirrored for passes driven the other way, so the
 spoil stays on one physical side). Backfill passes run along the spoil ridge
-(its median lateral position, measured) with a :func:`planner.targets.pile_target`
+(its median lateral position, measured) with a :func:`planner.spec.targets.pile_target`
 over the trench: the deficit of cover per station, at least ``MIN_TARGET``. The
 schedule optimiser then turns the wheel the other way (the sign of beta flips)
 and pushes the pile back.
@@ -51,7 +51,7 @@ import numpy as np
 
 from dynamics.multipass import centre_poses_for, wheel_poses
 from planner.routes.keepout import KeepOut, distance_to_polyline
-from planner.targets import lateral_grid, one_side_target, pile_target
+from planner.spec.targets import lateral_grid, one_side_target, pile_target
 from planner.tasks.work import (LEAD_STEP, OVER_LAID_CABLE, PassRecord, TaskFailed, TaskRun, across, along_poses,
                                 arc_lengths, extend, offset, resample, right_normals, station_target)
 

@@ -9,7 +9,7 @@ target_height) rising from the footprint's low end.
 Passes run along borrow lines parallel to the axis, half a wheel width plus
 10 mm beyond the footprint's edge, over the footprint's length: on ``borrow_side``
 (left / right of the axis) or, with ``both``, alternately on either side.
-Each pass's target is a :func:`planner.targets.pile_target` on the footprint's
+Each pass's target is a :func:`planner.spec.targets.pile_target` on the footprint's
 lateral band (relative to the wheel: positive right of travel) with the mean
 deficit of the footprint at each station, so the schedule optimiser turns the
 wheel to throw its spoil toward the footprint; the relaxation spreads it. The
@@ -25,7 +25,7 @@ from __future__ import annotations
 import numpy as np
 from matplotlib.path import Path as MplPath
 
-from planner.targets import lateral_grid, pile_target
+from planner.spec.targets import lateral_grid, pile_target
 from planner.tasks.cable import MAX_TARGET_FRACTION, MIN_TARGET
 from planner.tasks.work import TaskFailed, TaskRun, resample
 

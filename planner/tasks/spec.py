@@ -33,12 +33,17 @@ from pydantic import field_validator, model_validator
 from pydantic_core import PydanticCustomError
 
 from dynamics.params import DEG, Rover, Soil
+from dynamics.paths import arc_lengths, resample
 from dynamics.trench import DEFAULT_TRENCH_MODEL
 from planner.problem import Constraints, SolverOptions, Weights
-from planner.spec import (ConstraintsSpec, ObjectiveSpec, SolverSpec, SpecError, _Model, _RoverSpec, _ranged,
-                          _ranged_int)
+from planner.result import _jsonable
+from planner.routes.site import _segments_cross
+from planner.errors import SpecError
+from planner.spec.fields import Model, ranged, ranged_int
+from planner.spec.options import ConstraintsSpec, ObjectiveSpec, SolverSpec
+from planner.spec.schema import BaseSpec
 
-Coord = _ranged(-1e3, 1e3, unit="m")
+Coord = ranged(-1e3, 1e3, unit="m")
 Point = tuple[Coord, Coord]
 
 
@@ -64,8 +69,6 @@ MAX_SITE_NODES = 4_000_000
 
 def _simple_polygon(pts):
     """A polygon with area whose edges do not cross (a bowtie footprint was solved as two triangles)."""
-    from planner.routes.site import _segments_cross
-
     n = len(pts)
     for i in range(n):
         for j in range(i + 2, n):
@@ -80,13 +83,13 @@ def _simple_polygon(pts):
     return pts
 
 
-class SiteSpec(_Model):
+class SiteSpec(Model):
     """The work site [m]: its rectangle, the height-map spacing, circular and polygonal obstacles."""
 
     x_range: tuple[Coord, Coord]
     y_range: tuple[Coord, Coord]
-    spacing: _ranged(0.002, 0.05, unit="m") = 0.01
-    circles: list[tuple[Coord, Coord, _ranged(0.0, 100.0, lo_open=True, unit="m")]] = []
+    spacing: ranged(0.002, 0.05, unit="m") = 0.01
+    circles: list[tuple[Coord, Coord, ranged(0.0, 100.0, lo_open=True, unit="m")]] = []
     polygons: list[list[Point]] = []
 
     _order = field_validator("x_range", "y_range")(_ordered_range)
@@ -109,19 +112,19 @@ class SiteSpec(_Model):
         return self
 
 
-class PoseSpec(_Model):
+class PoseSpec(Model):
     """A rover pose: centre (x, y) [m] and heading [deg] counter-clockwise from +x."""
 
     x: Coord
     y: Coord
-    heading_deg: _ranged(-360.0, 360.0, unit="deg") = 0.0
+    heading_deg: ranged(-360.0, 360.0, unit="deg") = 0.0
 
 
-class PassesSpec(_Model):
+class PassesSpec(Model):
     """Working passes: speed of travel [m/s] and the schedule's station spacing along the pass [m]."""
 
-    speed: _ranged(0.0, 1.0, lo_open=True, unit="m/s") = 0.03
-    station_spacing: _ranged(0.01, 1.0, unit="m") = 0.05
+    speed: ranged(0.0, 1.0, lo_open=True, unit="m/s") = 0.03
+    station_spacing: ranged(0.01, 1.0, unit="m") = 0.05
 
 
 @dataclass(frozen=True)
@@ -146,37 +149,37 @@ class RouteOptions:
 _RO = RouteOptions()
 
 
-class RoutesSpec(_Model):
+class RoutesSpec(Model):
     """Transits (planner.routes, OMPL) and the no-go thresholds of the wheels between passes."""
 
     planner: Literal["RRT", "EST", "KPIECE1"] = _RO.planner
-    runs: _ranged_int(1, 50) = _RO.runs
-    time_limit: _ranged(0.0, 600.0, lo_open=True, unit="s") = _RO.time_limit
+    runs: ranged_int(1, 50) = _RO.runs
+    time_limit: ranged(0.0, 600.0, lo_open=True, unit="s") = _RO.time_limit
     # The budget that makes a seeded plan repeat: a run stops after this many validity checks however
     # loaded the machine is; time_limit is only a safety net behind it.
-    max_checks: _ranged_int(1000, 10**8) = _RO.max_checks
-    max_speed: _ranged(0.0, 2.0, lo_open=True, unit="m/s") = _RO.max_speed
-    max_curvature: _ranged(0.0, 100.0, lo_open=True, unit="1/m") = _RO.max_curvature
-    trench_depth: _ranged(0.0, 1.0, lo_open=True, unit="m") = _RO.trench_depth
-    pile_height: _ranged(0.0, 1.0, lo_open=True, unit="m") = _RO.pile_height
-    goal_tolerance: _ranged(0.0, 1.0, lo_open=True, unit="m") = _RO.goal_tolerance
-    goal_tolerance_deg: _ranged(0.0, 180.0, lo_open=True, unit="deg") = math.degrees(_RO.goal_tolerance_yaw)
-    traction_margin: _ranged(-1e4, 1e4, unit="N") = _RO.traction_margin
-    max_lead: _ranged(0.0, 10.0, lo_open=True, unit="m") = _RO.max_lead
+    max_checks: ranged_int(1000, 10**8) = _RO.max_checks
+    max_speed: ranged(0.0, 2.0, lo_open=True, unit="m/s") = _RO.max_speed
+    max_curvature: ranged(0.0, 100.0, lo_open=True, unit="1/m") = _RO.max_curvature
+    trench_depth: ranged(0.0, 1.0, lo_open=True, unit="m") = _RO.trench_depth
+    pile_height: ranged(0.0, 1.0, lo_open=True, unit="m") = _RO.pile_height
+    goal_tolerance: ranged(0.0, 1.0, lo_open=True, unit="m") = _RO.goal_tolerance
+    goal_tolerance_deg: ranged(0.0, 180.0, lo_open=True, unit="deg") = math.degrees(_RO.goal_tolerance_yaw)
+    traction_margin: ranged(-1e4, 1e4, unit="N") = _RO.traction_margin
+    max_lead: ranged(0.0, 10.0, lo_open=True, unit="m") = _RO.max_lead
     # A reverse metre counts this many forward ones when transits are chosen and shortened.
-    reverse_cost: _ranged(1.0, 100.0) = _RO.reverse_cost
+    reverse_cost: ranged(1.0, 100.0) = _RO.reverse_cost
 
 
-class CableSpec(_Model):
+class CableSpec(Model):
     """The cable: its route [[x, y], ...] [m], diameter [m], the cover [m] it needs above its top."""
 
     route: list[Point]
-    diameter: _ranged(0.0, 0.2, lo_open=True, unit="m")
-    cover: _ranged(0.0, 0.5, lo_open=True, unit="m")
+    diameter: ranged(0.0, 0.2, lo_open=True, unit="m")
+    cover: ranged(0.0, 0.5, lo_open=True, unit="m")
     pile_side: Literal["left", "right", "outside"] = "left"
-    trench_width: _ranged(0.0, 1.0, lo_open=True, unit="m") | None = None
-    depth_margin: _ranged(0.0, 0.1, unit="m") = 0.003
-    corridor_half_width: _ranged(0.0, 0.5, unit="m") | None = None
+    trench_width: ranged(0.0, 1.0, lo_open=True, unit="m") | None = None
+    depth_margin: ranged(0.0, 0.1, unit="m") = 0.003
+    corridor_half_width: ranged(0.0, 0.5, unit="m") | None = None
 
     @field_validator("route")
     @classmethod
@@ -184,19 +187,19 @@ class CableSpec(_Model):
         return _polyline(pts, 2, "a polyline")
 
 
-class CableLimits(_Model):
-    dig_passes: _ranged_int(1, 100) = 6
-    backfill_passes: _ranged_int(1, 100) = 8
+class CableLimits(Model):
+    dig_passes: ranged_int(1, 100) = 6
+    backfill_passes: ranged_int(1, 100) = 8
 
 
-class RampGeometrySpec(_Model):
+class RampGeometrySpec(Model):
     """The ramp: footprint polygon [m], height [m] (and slope [-] along ``axis``), tolerance [m]."""
 
     footprint: list[Point]
     axis: tuple[Point, Point] | None = None
-    target_height: _ranged(0.0, 0.5, lo_open=True, unit="m")
-    slope: _ranged(0.0, 1.0, lo_open=True) | None = None
-    tolerance: _ranged(0.0, 0.1, lo_open=True, unit="m") = 0.003
+    target_height: ranged(0.0, 0.5, lo_open=True, unit="m")
+    slope: ranged(0.0, 1.0, lo_open=True) | None = None
+    tolerance: ranged(0.0, 0.1, lo_open=True, unit="m") = 0.003
     borrow_side: Literal["left", "right", "both"] = "both"
 
     @field_validator("footprint")
@@ -212,12 +215,12 @@ class RampGeometrySpec(_Model):
         return ax
 
 
-class RampLimits(_Model):
-    passes: _ranged_int(1, 100) = 10
+class RampLimits(Model):
+    passes: ranged_int(1, 100) = 10
 
 
-class _TaskBase(_RoverSpec):
-    seed: _ranged_int(0, 2**20) = 0
+class _TaskBase(BaseSpec):
+    seed: ranged_int(0, 2**20) = 0
     trench_model: Literal["reference", "paper"] = DEFAULT_TRENCH_MODEL
     site: SiteSpec
     start: PoseSpec
@@ -264,8 +267,6 @@ def _route_clear_of_itself(spec: "_TaskBase", points, reach: float, path: str) -
     wheels in its own trench there: the passes' own work is judged by work, not by place
     (planner.tasks.work, Own work). The route is sampled at most ``reach / 8`` apart along its length.
     """
-    from planner.tasks.work import arc_lengths, resample  # work imports this module: here, not at the top
-
     q = resample(points, reach / 8)
     t, n = arc_lengths(q), len(q)
     best = (np.inf, 0, 0)
@@ -393,8 +394,6 @@ class Task:
 
     def to_dict(self) -> dict:
         """Plain data (the ``problem`` of result.json); infinities as None."""
-        from planner.result import _jsonable
-
         return _jsonable(asdict(self))
 
 

@@ -138,7 +138,8 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from dynamics.multipass import PassOutcome, centre_poses_for, path_headings, working_pass
+from dynamics.multipass import PassOutcome, working_pass
+from dynamics.paths import arc_lengths, centre_poses_for, extend, offset, resample, right_normals, wheel_poses  # noqa: F401
 from dynamics.terrain import HeightMap, evaluate_height
 from planner.problem import Problem, Target
 from planner.tasks.spec import Task
@@ -230,39 +231,6 @@ class TaskFailed(Exception):
         self.causes = frozenset(causes)
 
 
-def resample(path, spacing: float) -> np.ndarray:
-    """The polyline's vertices with every segment split into pieces of at most ``spacing`` [m]."""
-    p = np.asarray(path, dtype=float)
-    out = [p[0]]
-    for a, b in zip(p[:-1], p[1:]):
-        n = max(1, math.ceil(np.linalg.norm(b - a) / spacing - 1e-9))
-        out.extend(a + (b - a) * (i / n) for i in range(1, n + 1))
-    return np.array(out)
-
-
-def extend(path, distance: float) -> np.ndarray:
-    """The polyline with both ends prolonged straight by ``distance`` [m] (new end vertices)."""
-    p = np.asarray(path, dtype=float)
-    u0 = (p[1] - p[0]) / np.linalg.norm(p[1] - p[0])
-    u1 = (p[-1] - p[-2]) / np.linalg.norm(p[-1] - p[-2])
-    return np.vstack([p[0] - distance * u0, p, p[-1] + distance * u1])
-
-
-def right_normals(path) -> np.ndarray:
-    """Unit vectors (N, 2) to the right of travel at each vertex (from :func:`path_headings`)."""
-    h = path_headings(path)
-    return np.column_stack([np.sin(h), -np.cos(h)])
-
-
-def offset(path, distance) -> np.ndarray:
-    """The polyline moved ``distance`` [m] to the right of travel (left if negative), vertex by vertex.
-
-    ``distance``: one distance, or one per vertex (N,).
-    """
-    p, d = np.asarray(path, dtype=float), np.asarray(distance, dtype=float)
-    return p + (d[:, None] if d.ndim else d) * right_normals(p)
-
-
 def along_poses(poses: np.ndarray):
     """(k, f, x, y, heading) every LEAD_STEP along centre poses (N, 3): segment k, fraction f in [0, 1].
 
@@ -277,11 +245,6 @@ def along_poses(poses: np.ndarray):
             f = i / n
             x, y = a[:2] + (b[:2] - a[:2]) * f
             yield k, f, float(x), float(y), float(a[2] + turn * f)
-
-
-def arc_lengths(path) -> np.ndarray:
-    p = np.asarray(path, dtype=float)
-    return np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(p, axis=0), axis=1))])
 
 
 def across(height_map: HeightMap, path, half_width: float, reduce: str, n: int = 9) -> np.ndarray:
@@ -365,8 +328,6 @@ class TaskRun:
         trench-or-pile node mask before the pass), the nodes the pass itself turned into
         trench or pile.
         """
-        from dynamics.multipass import wheel_poses
-
         ko, rover = self.keepout(), self.task.rover
         own = np.zeros(ko.height_map.z.shape, dtype=bool)
         for xy in wheel_poses(rover, poses).values():

@@ -1,49 +1,25 @@
-"""Reading YAML specs: the YAML 1.2 loader, pydantic errors as one-line :class:`planner.spec.SpecError`.
+"""Validating spec data against the schema: pydantic's errors as one :class:`SpecError` line each.
 
-The schema is :mod:`planner.spec`; this module turns text or files into a
-validated :class:`planner.spec.Spec` (``load_spec``, ``load_spec_text``,
-``parse_spec``, ``load_problem``, also importable from :mod:`planner.spec`).
-Every failure is one line naming the file, the YAML path and the allowed values.
+Every failure names the file, the YAML path and the allowed values, e.g.::
+
+    problems/x.yaml: constraints.slip_angle_t_deg[1] = 120: allowed [-90, 90] deg
 """
 
 from __future__ import annotations
 
-import re
+import types
+import typing
 from pathlib import Path
 from typing import Annotated, Any, Union
 
-import yaml
 from pydantic import BaseModel, ValidationError
 
+from planner.errors import SpecError
 from planner.problem import Problem
-from planner.spec import RENAMED_KINDS, TARGET_KINDS, Spec, SpecError, TargetSpec, _show, _TargetBase
-
-
-class _Loader(yaml.SafeLoader):
-    """SafeLoader that reads YAML 1.2 floats such as ``1e-3`` (YAML 1.1 reads them as strings)."""
-
-
-def _mapping_without_duplicates(loader: _Loader, node: yaml.MappingNode, deep: bool = False) -> dict:
-    """A YAML mapping; a key given twice is an error (PyYAML would silently keep the last)."""
-    seen = set()
-    for key_node, _ in node.value:
-        if not isinstance(key_node, yaml.ScalarNode):  # `? [a, b]` or `{a: 1}: 2`: unhashable in Python
-            raise yaml.constructor.ConstructorError(None, None, "a key must be a plain name, not a list or mapping",
-                                                    key_node.start_mark)
-        key = loader.construct_object(key_node, deep=deep)
-        if key in seen:
-            raise yaml.constructor.ConstructorError(None, None, f"duplicate key '{key}'", key_node.start_mark)
-        seen.add(key)
-    return loader.construct_mapping(node, deep=deep)
-
-
-_Loader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _mapping_without_duplicates)
-_Loader.add_implicit_resolver(
-    "tag:yaml.org,2002:float",
-    re.compile(r"^[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)$|^[-+]?(?:\d+\.\d*|\.\d+)$|"
-               r"^[-+]?\.(?:inf|Inf|INF)$|^\.(?:nan|NaN|NAN)$", re.X),
-    list("-+0123456789."),
-)
+from planner.spec.fields import show
+from planner.spec.reading import is_task_data, leading_comment, read_spec_text, read_yaml_text
+from planner.spec.schema import Spec
+from planner.spec.target_kinds import RENAMED_KINDS, TARGET_KINDS, TargetBase, TargetSpec
 
 
 def _loc(loc: tuple) -> str:
@@ -67,19 +43,16 @@ def _strip_tags(loc: tuple) -> tuple:
 
 def _unwrap(t):
     """Strip Optional[...] and Annotated[...] from a field annotation."""
-    import types
-    import typing
-
     while True:
         origin = typing.get_origin(t)
         if origin is Annotated:
             inner = typing.get_args(t)[0]
             if typing.get_origin(inner) is Union and all(
-                    isinstance(a, type) and issubclass(a, _TargetBase) for a in typing.get_args(inner)):
+                    isinstance(a, type) and issubclass(a, TargetBase) for a in typing.get_args(inner)):
                 return TargetSpec
             t = inner
         elif origin in (Union, types.UnionType):
-            if all(isinstance(a, type) and issubclass(a, _TargetBase) for a in typing.get_args(t)):
+            if all(isinstance(a, type) and issubclass(a, TargetBase) for a in typing.get_args(t)):
                 return TargetSpec
             args = [a for a in typing.get_args(t) if a is not type(None)]
             if len(args) != 1:
@@ -138,19 +111,7 @@ def _format(err: dict, source: str, root: type[BaseModel] = Spec) -> str:
         return f"{source}: {where}.kind = '{old}': {RENAMED_KINDS[old]}"
     if isinstance(err.get("input"), dict):  # a model-level rule: the path says enough
         return f"{source}: {where}: {_reason(err, root)}"
-    return f"{source}: {where} = {_show(err.get('input'))}: {_reason(err, root)}"
-
-
-def leading_comment(text: str) -> str:
-    """The comment block at the top of a spec (what it shows), without the ``#`` marks."""
-    lines = []
-    for line in text.splitlines():
-        s = line.strip()
-        if s.startswith("#"):
-            lines.append(s.lstrip("#").strip())
-        elif s or lines:
-            break
-    return " ".join(lines).strip()
+    return f"{source}: {where} = {show(err.get('input'))}: {_reason(err, root)}"
 
 
 def validate_spec(root: type[BaseModel], data: Any, source: str = "<spec>", comment: str = ""):
@@ -177,54 +138,12 @@ def validate_spec(root: type[BaseModel], data: Any, source: str = "<spec>", comm
     return spec
 
 
-def is_task_data(data: Any) -> bool:
-    """True for spec data with a top-level ``task:`` key: a multi-pass task, not a single-pass spec.
-
-    :mod:`planner.run` dispatches on it; :func:`parse_spec` uses it to refuse a task.
-    """
-    return isinstance(data, dict) and "task" in data
-
-
 def parse_spec(data: Any, source: str = "<spec>", comment: str = "") -> Spec:
     """Validate plain data (as loaded from YAML) into a :class:`Spec`; raises :class:`SpecError`."""
     if is_task_data(data):
-        raise SpecError(f"{source}: task = {_show(data['task'])}: a multi-pass task spec; load it with "
+        raise SpecError(f"{source}: task = {show(data['task'])}: a multi-pass task spec; load it with "
                         f"planner.tasks.load_task (trenchplan solve does)", "task")
     return validate_spec(Spec, data, source, comment)
-
-
-def read_yaml_text(text: str, source: str = "<spec>") -> Any:
-    """Plain data of YAML text (YAML 1.2 floats, duplicate keys rejected); a one-line :class:`SpecError` if invalid."""
-    try:
-        return yaml.load(text, Loader=_Loader)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f" line {mark.line + 1}" if mark is not None else ""
-        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
-        raise SpecError(f"{source}:{where} invalid YAML: {problem}") from None
-    except RecursionError:
-        raise SpecError(f"{source}: invalid YAML: nested too deeply") from None
-
-
-def read_spec_text(path: str | Path) -> str:
-    """The text of a spec file; a one-line :class:`SpecError` if it cannot be read."""
-    try:
-        return Path(path).read_text()
-    except FileNotFoundError:
-        raise SpecError(f"{path}: no such spec file") from None
-    except (IsADirectoryError, PermissionError, UnicodeDecodeError) as exc:
-        raise SpecError(f"{path}: cannot read spec: {exc.__class__.__name__}") from None
-
-
-def read_yaml_file(path: str | Path) -> Any:
-    """Plain data of a YAML file (see :func:`read_yaml_text`): sweep files and spec files alike."""
-    return read_yaml_text(read_spec_text(path), str(path))
-
-
-def read_spec_data(path: str | Path) -> tuple[Any, str, str]:
-    """(YAML data, leading comment, source name) of a spec file, unvalidated; one-line :class:`SpecError`."""
-    text = read_spec_text(path)
-    return read_yaml_text(text, str(path)), leading_comment(text), str(path)
 
 
 def load_spec_text(text: str, source: str = "<spec>") -> Spec:
@@ -242,5 +161,4 @@ def load_problem(path: str | Path) -> Problem:
     return load_spec(path).to_problem()
 
 
-__all__ = ["load_spec", "load_spec_text", "parse_spec", "load_problem", "read_yaml_text", "read_spec_text",
-           "read_yaml_file", "read_spec_data", "validate_spec", "is_task_data", "leading_comment"]
+__all__ = ["validate_spec", "parse_spec", "load_spec_text", "load_spec", "load_problem"]
