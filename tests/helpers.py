@@ -11,7 +11,7 @@ import numpy as np
 
 from dynamics import presets
 from dynamics.params import DEG
-from planner import targets
+from planner.spec import targets
 from planner.problem import Constraints, Interval, Problem, SolverOptions
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -69,6 +69,7 @@ def test_verbosity_is_given_before_the_command(capsys, tmp_path):
     assert main(["-v", "-q", "solve", SPEC, "--out", str(tmp_path)]) == 2
 
 
+@pytest.mark.slow
 def test_progress_lines_of_a_solve_are_info_records(caplog, tmp_path):
     from planner.schedule import solve
     from planner.spec import load_problem
