@@ -54,7 +54,7 @@ def run(args: argparse.Namespace) -> int:
     from dynamics.params import DEG
     from dynamics.screw.presets import screw_unit
     from dynamics.screw.rover import evaluate_screw
-    from planner.soil_file import soil_from_argument
+    from planner.spec.soil import soil_from_argument
 
     ops = ops_from_args(args, "screw")
     unit = screw_unit(args.unit)
