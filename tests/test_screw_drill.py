@@ -147,6 +147,7 @@ def test_the_torque_depends_on_the_kinematics_only_through_the_advance_per_revol
     np.testing.assert_allclose(b["power"], 3 * a["power"], rtol=1e-12)
 
 
+@pytest.mark.slow  # jacobians / sweeps of compiled screw models, over a second
 @pytest.mark.parametrize("field, low, high", [
     ("friction_angle", 28 * DEG, 38 * DEG), ("at_rest_ratio", 0.4, 0.6), ("wall_friction", 0.3, 0.7),
     ("youngs_modulus", 0.5e6, 2.0e6), ("plastic_volume_change", 0.01, 0.1),
@@ -181,6 +182,7 @@ def _jacobian_check(f, x0, rtol):
     np.testing.assert_allclose(analytic, fd, rtol=rtol, atol=rtol * np.abs(fd).max())
 
 
+@pytest.mark.slow  # jacobians / sweeps of compiled screw models, over a second
 def test_derivatives_match_finite_differences():
     """Smooth variant where the screw crosses the surface (h near L = 0.05 m) and deep; exact deep."""
     for x0 in ((0.03, 1.0, 0.005), (0.05, 1.0, 0.005), (0.4, 2.0, 0.004)):

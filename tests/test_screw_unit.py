@@ -17,7 +17,7 @@ from dynamics.errors import InputError, ParameterError
 from dynamics.params import DEG
 from dynamics.presets import soil
 from dynamics.screw import conventional, synthetic
-from dynamics.screw.comparison import vehicle_drawbar_pulls
+from dynamics.screw.comparison import vehicle_drawbar_pulls, vehicle_loads
 from dynamics.screw.geometry import (
     ellipse_radius, profile_angle, shearing_distance, shearing_factor, unit_contact,
 )
@@ -168,7 +168,8 @@ FIG_3_23 = UNIT.replace(rear_angle_ratio=1.0, transport_factor=0.1)
 
 def test_fig_3_23a_synthetic_drawbar_pull_is_proportional_to_slip():
     """3.5.3: 'the drawbar pull is proportional to the slip under constant sinkage' (c3 = 1, c4 = 0, c5 = 0.1,
-    h0 = 0.03 m, one unit): zero at s = 0 (bar the front's bulldozing) and F_x / s within 15 % of its mean."""
+    h0 = 0.03 m, one unit): zero at s = 0 (bar the front's bulldozing), and F_x / s spreads by under 30 % of its
+    mean over (0, 1]."""
     fixed = LUNAR.replace(slip_sinkage=0.0)
     out = evaluate_screw(fixed, FIG_3_23, sinkage=0.03, slip=SLIPS, model="synthetic", single=True)
     traction = out["Fx"] + out["bulldozing"]
@@ -265,6 +266,7 @@ def _jacobian_check(f: ca.Function, x0, rtol: float) -> None:
     np.testing.assert_allclose(analytic, fd, rtol=rtol, atol=rtol * np.abs(fd).max())
 
 
+@pytest.mark.slow  # jacobians / sweeps of compiled screw models, over a second
 @pytest.mark.parametrize("model", MODELS)
 def test_derivatives_match_finite_differences(model):
     """Smooth variant at the branch points (s = 0, alpha = 0, the front cap reaching the surface at
@@ -325,3 +327,13 @@ def test_a_custom_unit_is_usable():
     unit = ScrewUnit(slope_angle=20 * DEG, cylinder_radius=0.02, flight_radius=0.04, length=0.3)
     out = evaluate_screw(fig_3_20_soil(0.02), unit, sinkage=0.01, slip=np.array([0.2, 0.8]))
     assert all(np.all(np.isfinite(v)) for v in out.values()) and out["Fx"][1] > out["Fx"][0]
+
+
+def test_equal_sinkage_is_not_equal_load():
+    """docs/screw.md, Fig. 3.21: at 0.03 m the tracks' flat plates carry more than the rover's round envelopes,
+    and the rover's load is its Fz."""
+    unit = UNIT.replace(rear_angle_ratio=0.8)
+    loads = vehicle_loads(LUNAR, unit, 0.03)
+    fz = evaluate_screw(LUNAR.replace(slip_sinkage=0.0), unit, sinkage=0.03, slip=0.0)["Fz"]
+    assert loads["screw"] == pytest.approx(float(fz))
+    assert loads["tracked"] > 2 * loads["screw"] > 0 and loads["wheeled"] > 0

@@ -63,3 +63,18 @@ def vehicle_drawbar_pulls(soil: Soil, unit: ScrewUnit, sinkage: float, slip, *, 
     tracked = np.array([float(track_state(fixed, track, sinkage, float(s), ops)["Fx"]) for s in slip.ravel()])
     return {"screw": screw, "wheeled": WHEELS * (wheel["Fx"] - wheel["bulldozing"]),
             "tracked": TRACKS * tracked.reshape(slip.shape)}
+
+
+def vehicle_loads(soil: Soil, unit: ScrewUnit, sinkage: float) -> dict:
+    """The vertical load [N] each vehicle of :func:`vehicle_drawbar_pulls` carries at the sinkage (s = 0).
+
+    Equal sinkage is not equal load: a flat track carries far more than a
+    round envelope sunk as deep. Keys "screw", "wheeled", "tracked".
+    """
+    fixed = soil.replace(slip_sinkage=0.0)
+    screw = float(evaluate_screw(fixed, unit, sinkage=sinkage, slip=0.0)["Fz"])
+    wheel = float(evaluate_wheel(fixed, equal_area_wheel(soil, unit, sinkage), sinkage=sinkage, slip_ratio=0.0,
+                                 slip_angle=0.0)["Fz"])
+    track = float(track_state(fixed, equal_area_track(soil, unit, sinkage), sinkage, 0.0)["Fz"])
+    return {"screw": screw, "wheeled": WHEELS * wheel, "tracked": TRACKS * track}
+
