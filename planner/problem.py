@@ -160,7 +160,7 @@ class SolverOptions:
     multistart : int
         Starts from the exact coarse (s_t, beta_t, s_d) grid: grid points per anchor
         station (half that from the second anchor on) and fallback schedules
-        (:mod:`planner.starts`); at least 1. A matching ``warm_start`` replaces them.
+        (:mod:`planner.schedule.starts`); at least 1. A matching ``warm_start`` replaces them.
     verify_tol : float
         Tolerance of the exact-model verification [N for traction, m for sinkage,
         N m for torque, relative for bounds].
@@ -168,7 +168,7 @@ class SolverOptions:
         IPOPT print level.
     compile : bool
         Evaluate the NLP's per-station derivative Functions as C compiled with the
-        system compiler (:mod:`planner.compiled`, cached on disk; ~4-7 s per structure
+        system compiler (:mod:`planner.schedule.compiled`, cached on disk; ~4-7 s per structure
         the first time) instead of by casadi's SX virtual machine: same numbers, the
         100-station depth ramp ~3.4x faster. Without a compiler: a warning, uncompiled.
     """

@@ -3,7 +3,7 @@
 :class:`Result` is plain data. ``to_dict()`` gives the JSON-able form written
 to ``result.json`` (infinities and NaNs become ``null``); ``from_dict()`` reads
 it back (round trip). Every per-station number is the EXACT-model value from
-:mod:`planner.verify`, not the smooth model the NLP optimised.
+:mod:`planner.schedule.verify`, not the smooth model the NLP optimised.
 
 Units: SI (m, N, N m, s); slip angles in the station rows are degrees
 (``beta_t_deg``), as the key says.
@@ -69,7 +69,7 @@ class SolverStats:
     ``sharpness``, the sharpness of the continuation level that produced it
     (NaN if the schedule is not an NLP's). ``exact_objective`` is J of the
     returned schedule on the exact models; ``grid_exact_objective`` the least J
-    the exact grid search (:mod:`planner.grid_search`) reaches under the same
+    the exact grid search (:mod:`planner.schedule.grid_search`) reaches under the same
     constraints (inf: no grid schedule meets them). ``schedule_source`` says
     where the schedule comes from: "nlp", "grid-search" (the grid's schedule was
     better on the exact models) or "diagnosis" (the least violating constant of
@@ -77,7 +77,7 @@ class SolverStats:
 
     ``iterations`` counts the IPOPT iterations of every run; it splits into
     ``iterations_one_station`` (the anchor stations solved alone, cheap:
-    :mod:`planner.starts`), ``iterations_full`` (the full NLP from the starts,
+    :mod:`planner.schedule.starts`), ``iterations_full`` (the full NLP from the starts,
     or from a warm start) and ``iterations_refinement`` (the warm full-size
     runs after it: exact back-off, sharpness continuation levels, the
     refinement of the exact grid search's schedule). docs/solver.md.

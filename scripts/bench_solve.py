@@ -6,7 +6,7 @@ the grid schedule of least objective that meets every constraint -- the same
 objective (profile mismatch, rate smoothness, energy) and the same constraints
 (traction, lateral, torque, sinkage per station; rate limits between
 stations), evaluated on the same smooth models the NLP sees (the
-:mod:`planner.stage` Functions, sinkages from the loads). Both schedules are
+:mod:`planner.schedule.stage` Functions, sinkages from the loads). Both schedules are
 then scored by :func:`planner.schedule.schedule_objective` on the smooth model
 (what both optimised) and on the exact model (what the verifier checks).
 
@@ -46,11 +46,11 @@ from dynamics import presets
 from dynamics.params import DEG
 from planner.spec import targets
 from planner.problem import Constraints, Interval, Problem, SolverOptions, Weights
-from planner.grid_search import grid_search
-from planner.nlp import NLP, ipopt_options, nlp_options, smoothness, station_function, structure_key
+from planner.schedule.grid_search import grid_search
+from planner.schedule.nlp import NLP, ipopt_options, nlp_options, smoothness, station_function, structure_key
 from planner.schedule import ScheduleSolver, schedule_objective
-from planner.starts import initial_x
-from planner.verify import verify
+from planner.schedule.starts import initial_x
+from planner.schedule.verify import verify
 
 
 def bench_problems(n: int) -> list[Problem]:
@@ -76,7 +76,7 @@ def bench_problems(n: int) -> list[Problem]:
 
 
 def brute_force(problem: Problem, n_s: int, n_beta: int, n_d: int) -> tuple[np.ndarray, float]:
-    """Grid dynamic programme on the smooth models (planner.grid_search); returns (3 x n schedule, DP objective)."""
+    """Grid dynamic programme on the smooth models (planner.schedule.grid_search); returns (3 x n schedule, DP objective)."""
     g = grid_search(problem, (n_s, n_beta, n_d), exact=False)
     return g.u, g.objective
 
@@ -85,7 +85,7 @@ def opti_solve(problem: Problem, x0: np.ndarray) -> dict:
     """The same NLP written the plain way: casadi.Opti, one symbolic stage call per station.
 
     Same variables (scaled sinkages), objective, rows, bounds and IPOPT options
-    (cold runs) as :class:`planner.nlp.NLP`, but no mapped derivative
+    (cold runs) as :class:`planner.schedule.nlp.NLP`, but no mapped derivative
     Functions: Opti differentiates the n station calls itself (MX, expanded
     by nothing). Returns build and solve times [s], iterations and the objective.
     """
@@ -174,8 +174,8 @@ def compile_times(problem: Problem) -> dict:
     (``cold``) and to load them from it again (``warm``: code generation and hashing, no compiler)."""
     import tempfile
 
-    from planner.compiled import compile_all
-    from planner.nlp import station_derivatives
+    from planner.schedule.compiled import compile_all
+    from planner.schedule.nlp import station_derivatives
 
     fns = station_derivatives(structure_key(problem))
     with tempfile.TemporaryDirectory() as tmp:
@@ -381,7 +381,7 @@ def markdown_opti(rows: list[dict]) -> str:
                      f"{1e3 * b['solve'] / max(b['iters'], 1):.1f} | {b['solve'] / a['solve']:.1f}x |")
     lines += ["", "Opti: `casadi.Opti`, one call of the station's SX Function (objective share and rows) per "
               "station, simple bounds detected, derivatives by Opti's own AD; the NLP: the same station "
-              "Function's value, gradient, Jacobian and Hessian mapped over the stations (`planner.nlp`). "
+              "Function's value, gradient, Jacobian and Hessian mapped over the stations (`planner.schedule.nlp`). "
               "Both reuse the station Functions already built (build = the NLP around them).", ""]
     return "\n".join(lines)
 

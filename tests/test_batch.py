@@ -493,7 +493,7 @@ def test_a_worker_of_the_run_s_own_cluster_finishing_as_its_timeout_is_recorded(
         pass
 
     monkeypatch.setattr(batch, "_exit_worker", not_yet)
-    # a soil no other test builds: this process's caches (planner.nlp.build_nlp) do not shorten the build
+    # a soil no other test builds: this process's caches (planner.schedule.nlp.build_nlp) do not shorten the build
     spec = _write(tmp_path, "base.yaml", BASE.replace("soil: toyoura", "soil: {preset: toyoura, friction_angle_deg: 33.7}"))
     out = tmp_path / "out"
     jobs, records = batch.collect([spec], out), []

@@ -6,9 +6,9 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from planner import compiled as cmod
+from planner.schedule import compiled as cmod
 from planner.log import to_stderr
-from planner.nlp import _compiled_derivatives, _stage_derivatives, structure_key
+from planner.schedule.nlp import _compiled_derivatives, _stage_derivatives, structure_key
 from planner.schedule import solve
 from planner.spec import SolverSpec
 

@@ -16,12 +16,12 @@ from dynamics import rover as rv
 from dynamics.params import DEG
 from dynamics.wheel import evaluate_wheel
 from planner.spec import targets
-from planner.evaluation import evaluate, stage_key
+from planner.schedule.evaluation import evaluate, stage_key
 from planner.problem import Constraints, Problem
 from planner.schedule import solve
 from planner.spec import SpecError, load_problem, load_spec_text
-from planner.stage import eval_stage, grid_weights, nlp_stage, unpack
-from planner.verify import verify
+from planner.schedule.stage import eval_stage, grid_weights, nlp_stage, unpack
+from planner.schedule.verify import verify
 
 ROOT = Path(__file__).resolve().parents[1]
 ROVER = presets.rover("k10-mini")

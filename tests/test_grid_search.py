@@ -1,4 +1,4 @@
-"""Exact grid search (planner.grid_search) and the sharpness continuation against it (planner.schedule)."""
+"""Exact grid search (planner.schedule.grid_search) and the sharpness continuation against it (planner.schedule)."""
 
 import dataclasses
 import itertools
@@ -10,13 +10,13 @@ import pytest
 from dynamics import presets
 from dynamics.params import DEG
 from planner.spec import targets
-from planner.evaluation import grid_evaluation, station_objective, station_penalty
-from planner.grid_search import grid_axes, grid_search
-from planner.nlp import schedule_objective
+from planner.schedule.evaluation import grid_evaluation, station_objective, station_penalty
+from planner.schedule.grid_search import grid_axes, grid_search
+from planner.schedule.nlp import schedule_objective
 from planner.problem import Constraints, Interval, Problem, SolverOptions, Weights
 from planner.schedule import solve
 from planner.spec import load_problem
-from planner.verify import verify
+from planner.schedule.verify import verify
 
 ROVER = presets.rover("k10-mini")
 Y = targets.lateral_grid(ROVER.wheel, points=41)
@@ -78,7 +78,7 @@ def test_the_continuation_lowers_the_exact_objective_of_the_polyline_spec(monkey
     """The shipped polyline spec (3 of its stations): its optimum lies against the 10 deg regime switch
     of the trench model (beta -> -10 deg); the smooth model at sharpness 1 stops short of it. The
     continuation climbs to a few hundred and lowers J on the exact models by ~5 %."""
-    import planner.schedule as schedule
+    import planner.schedule.solver as schedule
 
     p = load_problem(str(Path(__file__).resolve().parents[1] / "problems" / "polyline.yaml"))
     p = dataclasses.replace(p, stations=p.stations[:3], target=dataclasses.replace(p.target, z=p.target.z[:3]))

@@ -24,7 +24,7 @@ class _Done:
 def _fake_solve(seen: dict):
     def solve_file(spec, out, *, progress, **kw):
         seen["progress"] = progress
-        log = logging.getLogger("planner.schedule")
+        log = logging.getLogger("planner.schedule.solver")
         log.warning("a fallback taken")
         log.info("  start 1: Solve_Succeeded f = 1")
         log.debug("a detail")
@@ -78,7 +78,7 @@ def test_progress_lines_of_a_solve_are_info_records(caplog, tmp_path):
     with caplog.at_level(logging.INFO, logger="planner"):
         solve(problem, progress=True)
     names = {r.name for r in caplog.records if r.levelno == logging.INFO}
-    assert {"planner.starts", "planner.schedule"} <= names
+    assert {"planner.schedule.starts", "planner.schedule.solver"} <= names
     caplog.clear()
     with caplog.at_level(logging.INFO, logger="planner"):
         solve(problem)  # not asked: no records at all

@@ -15,11 +15,12 @@ import numpy as np
 import pytest
 
 import planner.schedule as schedule
+import planner.schedule.solver  # where ScheduleSolver looks canonical_sign up
 from planner.problem import Interval
-from planner.nlp import schedule_objective, structure_key
+from planner.schedule.nlp import schedule_objective, structure_key
 from planner.result import WarmStart
 from planner.spec import load_problem
-from planner.verify import verify
+from planner.schedule.verify import verify
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -37,7 +38,7 @@ def _u(result) -> np.ndarray:
 def _as_reached():
     """The solver without the canonical sign: reports the optimum IPOPT reached."""
     with pytest.MonkeyPatch.context() as mp:
-        mp.setattr(schedule, "canonical_sign", lambda problem, layout, u, best, report, f: (u, best, report, f))
+        mp.setattr(planner.schedule.solver, "canonical_sign", lambda problem, layout, u, best, report, f: (u, best, report, f))
         yield
 
 

@@ -31,7 +31,7 @@ PROBLEMS = sorted(p for p in (ROOT / "problems").glob("*.yaml") if not p.read_te
 OBJECTIVE_RTOL = 1e-6
 SCHEDULE_ATOL = 1e-5
 #: Absolute tolerance on s_d [-]. The driving wheels' slip enters the objective only through the energy
-#: tie-break (planner.nlp.ENERGY_TIE_BREAK, 1e-7) and, where traction is enforced, the traction rows:
+#: tie-break (planner.schedule.nlp.ENERGY_TIE_BREAK, 1e-7) and, where traction is enforced, the traction rows:
 #: IPOPT's tolerance pins it to about 1e-4 (6e-5 apart on two machines for depth-ramp). Where traction
 #: is not enforced s_d prices nothing but the tie-break and is not compared (0.019 against 0.114 on
 #: two machines for testbed, the same objective to 1e-12).

@@ -11,10 +11,10 @@ import pytest
 from dynamics import presets
 from dynamics.params import DEG
 from planner.spec import targets
-from planner.evaluation import evaluate
+from planner.schedule.evaluation import evaluate
 from planner.problem import Constraints, Interval, Problem, SolverOptions, Target, Weights
 from planner.schedule import ScheduleSolver, schedule_objective, solve
-from planner.verify import verify
+from planner.schedule.verify import verify
 
 from helpers import X4, Y, base_problem
 
@@ -206,7 +206,7 @@ def test_an_iteration_limit_is_reported_as_not_converged_not_as_a_result():
 def test_exact_shortfalls_are_backed_off_and_re_solved(monkeypatch):
     # Make the "exact" check demand 0.05 N more traction than the NLP: the solver must
     # tighten the stations it finds short and re-solve until the check passes.
-    import planner.schedule as sched
+    import planner.schedule.solver as sched  # where ScheduleSolver looks verify up
 
     def stricter(problem, *u, **kw):
         c = dataclasses.replace(problem.constraints, traction_margin=problem.constraints.traction_margin + 0.05)
@@ -239,8 +239,8 @@ def test_multistart_reaches_the_low_angle_basin_of_the_testbed():
 
 
 def test_energy_tie_break_prices_energy_only_where_the_spec_does_not():
-    """The first solve's energy price (planner.nlp.ENERGY_TIE_BREAK) never overrides a spec's own price."""
-    from planner.nlp import ENERGY_TIE_BREAK
+    """The first solve's energy price (planner.schedule.nlp.ENERGY_TIE_BREAK) never overrides a spec's own price."""
+    from planner.schedule.nlp import ENERGY_TIE_BREAK
 
     p = base_problem()
     nlp = ScheduleSolver(p).nlp
@@ -256,10 +256,10 @@ def test_energy_tie_break_prices_energy_only_where_the_spec_does_not():
 
 
 def test_a_later_anchor_runs_a_grid_seed_only_from_a_clearly_better_basin():
-    """planner.starts._other_basins: the warm anchor solution keeps its basin unless a grid point of
+    """planner.schedule.starts._other_basins: the warm anchor solution keeps its basin unless a grid point of
     another slip-angle basin scores clearly better on the exact models (then that seed is re-run)."""
-    from planner.evaluation import grid_evaluation, station_score
-    from planner.starts import (BASIN_MARGIN, _basin_spread, _other_basins, _top_points, coarse_grid, initial_x,
+    from planner.schedule.evaluation import grid_evaluation, station_score
+    from planner.schedule.starts import (BASIN_MARGIN, _basin_spread, _other_basins, _top_points, coarse_grid, initial_x,
                                 station_problem)
 
     p = base_problem()
@@ -311,7 +311,7 @@ def _small_ramp() -> Problem:
 
 
 def _without_rough_runs(monkeypatch):
-    from planner.nlp import NLP
+    from planner.schedule.nlp import NLP
 
     run = NLP.run
     monkeypatch.setattr(NLP, "run", lambda self, *a, rough=False, **k: run(self, *a, **k))
@@ -319,7 +319,7 @@ def _without_rough_runs(monkeypatch):
 
 @pytest.mark.slow
 def test_the_rough_first_run_is_a_stepping_stone(monkeypatch):
-    """The first full run stops early (planner.nlp.ROUGH_TOL) when a continuation follows, and the
+    """The first full run stops early (planner.schedule.nlp.ROUGH_TOL) when a continuation follows, and the
     schedule returned is as good as without that stop: same exact objective to IPOPT's tolerance.
     (Where the early stop sits at a saddle -- k10-front -- the convexity guard solves on; the
     regression goldens hold that spec at 0.4344 against 0.4786 without the guard.)"""
@@ -350,7 +350,7 @@ def test_a_rough_run_that_stays_the_best_is_solved_to_tol(monkeypatch):
 
 
 def test_the_convexity_guard_reads_ipopts_last_regularisation():
-    from planner.nlp import _last_step_unregularised
+    from planner.schedule.nlp import _last_step_unregularised
 
     assert _last_step_unregularised({"iterations": {"regularization_size": [0.0, 100.0, 0.0]}})
     assert not _last_step_unregularised({"iterations": {"regularization_size": [0.0, 0.0, 364088.9]}})

@@ -6,9 +6,9 @@ import pytest
 from dynamics import presets
 from dynamics.params import DEG
 from planner.spec import targets
-from planner.evaluation import stage_key
+from planner.schedule.evaluation import stage_key
 from planner.problem import Problem
-from planner.stage import (STAGE_OUTPUTS, eval_stage, grid_weights, nlp_stage, profile_cost_function,
+from planner.schedule.stage import (STAGE_OUTPUTS, eval_stage, grid_weights, nlp_stage, profile_cost_function,
                            profile_cost_matrix_function, unpack)
 
 ROVER = presets.rover("k10-mini")

@@ -233,7 +233,7 @@ def test_trench_model_key_selects_the_reading_default_reference():
     d["trench_model"] = "paper"
     p = problem_of(d)
     assert p.trench_model == "paper" and p.to_dict()["trench_model"] == "paper"
-    from planner.evaluation import stage_key
+    from planner.schedule.evaluation import stage_key
 
     assert stage_key(p, exact=True).trench_model == "paper"  # the exact verification uses the chosen reading
 

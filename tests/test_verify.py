@@ -11,9 +11,9 @@ from dynamics.params import DEG
 from dynamics.trench import evaluate_trench
 from dynamics.wheel import evaluate_wheel
 from planner.spec import targets
-from planner.evaluation import evaluate
+from planner.schedule.evaluation import evaluate
 from planner.problem import Constraints, Interval, Problem
-from planner.verify import verify
+from planner.schedule.verify import verify
 
 ROVER = presets.rover("k10-mini")
 SOIL = presets.soil("toyoura")

@@ -4,7 +4,7 @@ spec, write result.json, schedule.csv, PNGs.
 ``--trench-model`` overrides the spec's ``trench_model`` (default reference: the
 authors' implementation); result.json records the reading used. ``--compile`` /
 ``--no-compile`` override the spec's ``solver.compile`` (the station derivatives
-compiled to C once per structure and machine, :mod:`planner.compiled`).
+compiled to C once per structure and machine, :mod:`planner.schedule.compiled`).
 
 A ``task:`` spec (cable_burial, ramp) is carried out pass by pass instead (:mod:`planner.tasks`):
 result.json, terrain.npz and the task PNGs.

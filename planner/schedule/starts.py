@@ -1,7 +1,7 @@
 """Starting points of the schedule NLP: exact-grid scores, anchor stations solved alone, the initial x.
 
 A coarse (s_t, beta_t, s_d) grid evaluated on the EXACT models scores every
-station (:func:`planner.evaluation.station_score`); a few anchor stations (one
+station (:func:`planner.schedule.evaluation.station_score`); a few anchor stations (one
 per distinct target, at most ``MAX_ANCHORS``) are solved alone as one-station
 NLPs, the first from its best grid points (the multi-start against poor local
 minima), the later ones warm from the previous anchor's solution, with a grid
@@ -18,8 +18,8 @@ import logging
 
 import numpy as np
 
-from planner.evaluation import evaluate, grid_evaluation, station_score
-from planner.nlp import NLP, SINKAGE_OUTPUTS, Layout
+from planner.schedule.evaluation import evaluate, grid_evaluation, station_score
+from planner.schedule.nlp import NLP, SINKAGE_OUTPUTS, Layout
 from planner.problem import Problem, Target
 
 _log = logging.getLogger(__name__)

@@ -26,7 +26,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from dynamics.rover import static_loads
-from planner.evaluation import evaluate, largest_torque, station_violations
+from planner.schedule.evaluation import evaluate, largest_torque, station_violations
 from planner.problem import Interval, Problem
 from planner.result import CONSTRAINT_GROUPS
 
@@ -101,7 +101,7 @@ def verify(problem: Problem, s_t, beta_t, s_d, *, model: str | None = None) -> V
                                        _rate_violation(beta_t, dt, c.rate_slip_angle_t),
                                        _rate_violation(s_d, dt, c.rate_slip_ratio_d)])
     viol["sinkage"], viol["torque"] = local["sinkage"], local["torque"]
-    # free pivots: the residual of the equilibrium loads (planner.stage.free_pivot_sinkages)
+    # free pivots: the residual of the equilibrium loads (planner.schedule.stage.free_pivot_sinkages)
     res = [np.abs(ev["res_df"]), np.abs(ev["res_dr"]), np.abs(ev["res_p"])]
     if problem.sinkage_mode == "load":
         res.append(np.abs(ev["res_t"]))

@@ -1,7 +1,7 @@
 """A :class:`planner.result.Result` from a problem, a schedule and its exact verification.
 
 Every per-station number comes from the verifier's EXACT evaluation
-(:class:`planner.verify.VerificationReport`), not from the smooth model the NLP optimised.
+(:class:`planner.schedule.verify.VerificationReport`), not from the smooth model the NLP optimised.
 """
 
 from __future__ import annotations
@@ -12,10 +12,10 @@ import numpy as np
 
 from dynamics.params import DEG
 from dynamics.trench import classify_shape
-from planner.evaluation import profile_errors
+from planner.schedule.evaluation import profile_errors
 from planner.problem import Problem
 from planner.result import Profiles, Result, SolverStats, Station, Verification, WarmStart
-from planner.verify import VerificationReport
+from planner.schedule.verify import VerificationReport
 
 
 def assemble_result(problem: Problem, status: str, message: str, u: np.ndarray | None,

@@ -29,7 +29,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from planner.evaluation import grid_evaluation, station_objective, station_penalty
+from planner.schedule.evaluation import grid_evaluation, station_objective, station_penalty
 from planner.problem import Interval, Problem
 
 #: (s_t, beta_t, s_d) points of the solver's exact grid search: 10 deg steps of the slip angle

@@ -1,11 +1,11 @@
 """The station model evaluated on schedules and grids (exact or smooth), and its per-group violations.
 
-Everything here evaluates the :mod:`planner.stage` Functions for one
+Everything here evaluates the :mod:`planner.schedule.stage` Functions for one
 :class:`planner.problem.Problem`, with every sinkage from its wheel load (the
 evaluation stage; in "fixed" sinkage mode the trenching wheel stays at
-``fixed_sinkage``). The schedule NLP (:mod:`planner.nlp`), the starts
-(:mod:`planner.starts`), the exact verifier (:mod:`planner.verify`) and the
-diagnosis (:mod:`planner.diagnosis`) all call these, not each other.
+``fixed_sinkage``). The schedule NLP (:mod:`planner.schedule.nlp`), the starts
+(:mod:`planner.schedule.starts`), the exact verifier (:mod:`planner.schedule.verify`) and the
+diagnosis (:mod:`planner.schedule.diagnosis`) all call these, not each other.
 
 Naming: ``u`` is always a schedule, the rows (s_t, beta_t [rad], s_d) over
 stations (3 x n) or over grid points (3 x G).
@@ -18,7 +18,7 @@ import math
 import numpy as np
 
 from planner.problem import Problem
-from planner.stage import EVAL_EXTRA, StageKey, eval_stage, grid_weights, profile_cost_matrix_function, unpack
+from planner.schedule.stage import EVAL_EXTRA, StageKey, eval_stage, grid_weights, profile_cost_matrix_function, unpack
 
 #: Station-local constraint groups (the same at every station: the physics does not depend on the target).
 STATION_GROUPS = ("traction", "lateral", "torque", "sinkage")
@@ -58,7 +58,7 @@ def stage_key(problem: Problem, *, exact: bool, model: str | None = None, weight
 def nlp_target(problem: Problem) -> tuple[np.ndarray, np.ndarray]:
     """(target z [ny' x n], weights [ny']) on the NLP's weighted grid points.
 
-    The weights are the full grid's trapezoid weights (:func:`planner.stage.grid_weights`)
+    The weights are the full grid's trapezoid weights (:func:`planner.schedule.stage.grid_weights`)
     restricted to those points, so the mismatch equals the full grid's.
     """
     idx = weighted_points(problem)
@@ -87,7 +87,7 @@ def evaluate(problem: Problem, s_t, beta_t, s_d, *, exact: bool = True, model: s
     """Evaluate a schedule station by station (sinkages from loads).
 
     Returns a dict of arrays over stations: every name of
-    :data:`planner.stage.STAGE_OUTPUTS` and :data:`planner.stage.EVAL_EXTRA`
+    :data:`planner.schedule.stage.STAGE_OUTPUTS` and :data:`planner.schedule.stage.EVAL_EXTRA`
     plus ``z`` (achieved profiles, stations x grid [m]).
     """
     key = stage_key(problem, exact=exact, model=model)
@@ -106,7 +106,7 @@ def grid_evaluation(problem: Problem, grid: np.ndarray, *, exact: bool = True) -
     """Station-independent physics of every grid point (sinkages from loads), 1 x G rows.
 
     The profile costs of every grid point against every station's target come
-    from :func:`planner.stage.profile_cost_matrix_function`: ``cost`` is n x G.
+    from :func:`planner.schedule.stage.profile_cost_matrix_function`: ``cost`` is n x G.
     """
     key = stage_key(problem, exact=exact)
     G = grid.shape[1]
@@ -126,7 +126,7 @@ def grid_evaluation(problem: Problem, grid: np.ndarray, *, exact: bool = True) -
 def profile_errors(problem: Problem, z) -> np.ndarray:
     """Weighted RMS of achieved - target height [m] per station, for achieved profiles ``z`` (stations x grid).
 
-    The weights are the lateral grid's (:func:`planner.stage.grid_weights`), as in the objective.
+    The weights are the lateral grid's (:func:`planner.schedule.stage.grid_weights`), as in the objective.
     """
     wq = grid_weights(problem.target.y, problem.target.weight)
     dz = np.asarray(z, dtype=float) - problem.target.z_array()

@@ -4,7 +4,7 @@ Formulation, objective and constraints: docs/solver.md ("Schedule NLP"). The
 NLP is built once per :class:`StructureKey` and cached; the targets, weights,
 station times, spacings and speed are nlpsol parameters and the bounds are
 passed at solve time, so one build serves every problem of that structure.
-One SX Function per station (:mod:`planner.stage`) gives the station's value,
+One SX Function per station (:mod:`planner.schedule.stage`) gives the station's value,
 Jacobian, gradient and Lagrangian Hessian; mapped over the stations they are
 IPOPT's ``grad_f`` / ``jac_g`` / ``hess_lag`` (block-diagonal plus the
 quadratic smoothness and linear rate terms).
@@ -25,11 +25,11 @@ import numpy as np
 
 from dynamics.rover import rocker_partner, static_loads
 from planner import interrupts
-from planner.compiled import compile_all
-from planner.evaluation import evaluate, nlp_target, stage_key, station_weights
+from planner.schedule.compiled import compile_all
+from planner.schedule.evaluation import evaluate, nlp_target, stage_key, station_weights
 from planner.problem import Problem
 from planner.result import WarmStart
-from planner.stage import PARAMETRIC, STAGE_OUTPUTS, StageKey, n_variables, nlp_stage
+from planner.schedule.stage import PARAMETRIC, STAGE_OUTPUTS, StageKey, n_variables, nlp_stage
 
 #: Sinkage variables are scaled by this [m].
 Z_SCALE = 0.01
@@ -57,7 +57,7 @@ ROUGH_OBJ_CHANGE = 1e-5
 #: gives the flat direction that slope; it is far below IPOPT's tol, so it regularises rather than
 #: drives s_d down to the least slip carrying the margin. Small enough that the verified objective,
 #: evaluated with the spec's own weights, moves by noise only (shipped specs <= 3e-8 relative;
-#: docs/solver.md). Used in the first solve only (planner.schedule, planner.starts).
+#: docs/solver.md). Used in the first solve only (planner.schedule, planner.schedule.starts).
 ENERGY_TIE_BREAK = 1e-7
 
 #: Per-station variables, in the order of a station's column of X (the first n_variables of them):
@@ -326,7 +326,7 @@ def ipopt_options(options: tuple) -> dict:
 def station_derivatives(key: StructureKey) -> dict[str, ca.Function]:
     """The per-station SX Functions of ``key``'s structure (value, Jacobian, gradient, Hessian), cached.
 
-    What ``solver.compile`` compiles to C (:func:`planner.compiled.compile_all`); the
+    What ``solver.compile`` compiles to C (:func:`planner.schedule.compiled.compile_all`); the
     benchmarks time that compilation on these.
     """
     return _stage_derivatives(key.stage, key.layout.rows)
@@ -358,7 +358,7 @@ def _block_diag(rows: int, cols: int, n: int) -> ca.Sparsity:
 
 @functools.lru_cache(maxsize=16)
 def _compiled_derivatives(stage: StageKey, rows: tuple[str, ...]) -> dict[str, ca.Function]:
-    """:func:`_stage_derivatives` compiled to C (:mod:`planner.compiled`; each one the SX Function if that fails)."""
+    """:func:`_stage_derivatives` compiled to C (:mod:`planner.schedule.compiled`; each one the SX Function if that fails)."""
     # the value needs its reverse derivative: nlpsol builds the NLP's gradient Function from f and g
     return compile_all(_stage_derivatives(stage, rows), reverse=("value",))
 

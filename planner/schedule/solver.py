@@ -1,17 +1,13 @@
 """Schedule solver: (s_t, beta_t, s_d) per station that digs the target trench without losing traction.
 
-``ScheduleSolver.solve`` in five steps: the starts (:mod:`planner.starts`),
-the NLP solves from them (:mod:`planner.nlp`), the exact-model back-off, the
+``ScheduleSolver.solve`` in five steps: the starts (:mod:`planner.schedule.starts`),
+the NLP solves from them (:mod:`planner.schedule.nlp`), the exact-model back-off, the
 sharpness continuation against the exact grid search
-(:mod:`planner.grid_search`), and the classification of the outcome
-(:mod:`planner.verify`, and :mod:`planner.diagnosis` when there is no
+(:mod:`planner.schedule.grid_search`), and the classification of the outcome
+(:mod:`planner.schedule.verify`, and :mod:`planner.schedule.diagnosis` when there is no
 solution), after the schedule of a symmetric problem is given its canonical
 sign (:func:`canonical_sign`). Formulation, starts, back-off, continuation and the measured
 costs: docs/solver.md.
-
-Also re-exported here for scripts and notebooks: the objective re-evaluation
-(:func:`schedule_objective`), the grid helpers of the starts and the
-per-station scores (:mod:`planner.evaluation`).
 """
 
 from __future__ import annotations
@@ -23,16 +19,15 @@ import time
 import numpy as np
 
 from dynamics.branching import SHARPNESS_MAX
-from planner.diagnosis import failure, fine_grid, precheck, station_limits
-from planner.evaluation import grid_evaluation, profile_errors, station_objective, station_penalty
-from planner.grid_search import grid_search
-from planner.nlp import (Z_SCALE, StructureKey, build_nlp, nlp_options, objective_terms_function, schedule_objective,
-                         structure_key)
 from planner.problem import Problem
 from planner.result import Result, SolverStats, WarmStart
-from planner.result_assembly import assemble_result
-from planner.starts import STATION_MAX_ITER, anchor_problem, anchor_start, coarse_grid, grid_starts, initial_x
-from planner.verify import VerificationReport, verify
+from planner.schedule.diagnosis import failure, fine_grid, precheck, station_limits
+from planner.schedule.evaluation import grid_evaluation, profile_errors, station_penalty
+from planner.schedule.grid_search import grid_search
+from planner.schedule.nlp import build_nlp, nlp_options, schedule_objective, structure_key
+from planner.schedule.result_assembly import assemble_result
+from planner.schedule.starts import STATION_MAX_ITER, anchor_problem, anchor_start, coarse_grid, grid_starts, initial_x
+from planner.schedule.verify import VerificationReport, verify
 
 _log = logging.getLogger(__name__)
 
@@ -140,7 +135,7 @@ class ScheduleSolver:
         only as far as the sharper blend asks. Every level is verified on the
         exact models; the schedule of least exact objective among the verified
         ones is returned. Stops at MAX_SHARPNESS, at a failed IPOPT run (a
-        level gets at most planner.nlp.LEVEL_MAX_ITER iterations), or at the
+        level gets at most planner.schedule.nlp.LEVEL_MAX_ITER iterations), or at the
         first level that does not improve the best verified exact objective by
         CONTINUATION_RTOL (relative).
 
@@ -222,7 +217,7 @@ class ScheduleSolver:
 
         The anchor start first; the coarse-grid schedules only if it fails. When no
         anchor station can be solved alone, the fine exact grid may certify
-        infeasibility (:mod:`planner.diagnosis`): the certificate is then
+        infeasibility (:mod:`planner.schedule.diagnosis`): the certificate is then
         (limits, the least violating constant schedule).
         """
         grid = coarse_grid(problem)
@@ -242,7 +237,7 @@ class ScheduleSolver:
         """Full NLP runs from the starts in turn, until one succeeds (``done``: runs before them, for progress).
 
         ``rough``: the run from the anchor start is a stepping stone that may stop early near a
-        minimum (planner.nlp.ROUGH_TOL; a sharpness continuation follows, :meth:`_polish` finishes
+        minimum (planner.schedule.nlp.ROUGH_TOL; a sharpness continuation follows, :meth:`_polish` finishes
         it if it stays the best).
         """
         runs = []
@@ -404,7 +399,4 @@ def solve(problem: Problem, *, warm_start: WarmStart | None = None, progress: bo
     return ScheduleSolver(problem).solve(problem, warm_start=warm_start, progress=progress)
 
 
-__all__ = ["ScheduleSolver", "solve", "canonical_sign", "MIRROR_RTOL", "BETA_ZERO", "WarmStart", "StructureKey",
-           "structure_key", "coarse_grid",
-           "grid_evaluation", "station_objective", "schedule_objective", "objective_terms_function", "station_penalty",
-           "station_limits", "Z_SCALE", "BACKOFF_ROUNDS"]
+__all__ = ["ScheduleSolver", "solve", "canonical_sign", "MIRROR_RTOL", "BETA_ZERO", "BACKOFF_ROUNDS"]

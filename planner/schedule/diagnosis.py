@@ -12,10 +12,10 @@ from __future__ import annotations
 import numpy as np
 
 from dynamics.params import DEG
-from planner.evaluation import grid_evaluation, station_penalty, station_violations
+from planner.schedule.evaluation import grid_evaluation, station_penalty, station_violations
 from planner.problem import Problem
-from planner.starts import coarse_grid
-from planner.verify import VerificationReport
+from planner.schedule.starts import coarse_grid
+from planner.schedule.verify import VerificationReport
 
 #: (s_t, beta_t, s_d) points of the exact grid that certifies station-local infeasibility.
 DIAGNOSIS_GRID = (21, 19, 11)
