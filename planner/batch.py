@@ -105,7 +105,8 @@ from planner import run
 from planner.batch_plots import write_summary_plots
 from planner.errors import BatchError, SpecError
 from planner.interrupts import Interrupted, check as check_interrupt, deferred, handle_interrupts
-from planner.io import atomic_write_json, atomic_write_text, check_output_dir, remove_file
+from planner.io import (atomic_write_json, atomic_write_text, check_output_dir, open_input, read_input_text,
+                        remove_file)
 from planner.log import level as log_level, worker_to_stderr
 from planner.problem import Problem
 from planner.schedule import ScheduleSolver, structure_key
@@ -177,10 +178,12 @@ def collect(inputs: Iterable[str | Path], out_dir: str | Path) -> list[Job]:
             if not found:
                 raise BatchError(f"trenchplan batch: {item}: no *.yaml spec in this folder")
             files += found
-        elif p.is_file():
+        elif p.exists() or p.is_symlink():
             files.append(p)
         else:
             raise BatchError(f"trenchplan batch: {item}: no such spec file or folder")
+    for f in files:  # before anything is written: a FIFO, a device or a huge file is bad input, not a problem
+        open_input(f, "spec").close()
     jobs: list[Job] = []
     used: set[str] = set()
 
@@ -213,11 +216,18 @@ def collect(inputs: Iterable[str | Path], out_dir: str | Path) -> list[Job]:
             name = unique(point.name)
             text = dump_point(point, sweep)
             spec_path = out / name / "spec.yaml"
-            if not (spec_path.is_file() and spec_path.read_text() == text):
+            if not (spec_path.is_file() and _text_or_none(spec_path) == text):
                 atomic_write_text(spec_path, text)
             jobs.append(Job(name, str(spec_path), str(out / name), _sha(text), dict(point.values),
                             sweep.name, **_group(read_yaml_text(text, str(spec_path)), text, spec_path)))
     return jobs
+
+
+def _text_or_none(path: Path) -> str | None:
+    try:
+        return read_spec_text(path)
+    except SpecError:
+        return None
 
 
 def _sha(text: str) -> str:
@@ -864,9 +874,10 @@ def run_dask(jobs: list[Job], done: Callable[[dict], None], client, *, owned: bo
 def _recorded(job: Job) -> dict | None:
     """The record in ``job``'s folder (None if there is none or it does not read)."""
     try:
-        return json.loads((Path(job.out) / RECORD).read_text())
-    except (OSError, ValueError):
+        rec = json.loads(read_input_text(Path(job.out) / RECORD, "record"))
+    except (InputError, ValueError, RecursionError):
         return None
+    return rec if isinstance(rec, dict) else None
 
 
 def _warm_plugin_class():
@@ -925,10 +936,8 @@ class BatchReport:
 
 def read_record(job: Job) -> dict | None:
     """The record of a finished earlier run of ``job`` (same spec text), else None."""
-    p = Path(job.out) / RECORD
-    try:
-        rec = json.loads(p.read_text())
-    except (OSError, ValueError):
+    rec = _recorded(job)
+    if rec is None:
         return None
     if rec.get("status") in UNFINISHED or rec.get("sha") != job.sha or not (Path(job.out) / "result.json").is_file():
         return None

@@ -41,6 +41,7 @@ from dynamics.params import DEG, MAX_EXPONENT, Soil, Wheel
 from dynamics.wheel import evaluate_wheel
 from dynamics.wheel_closed_form import closed_form_state
 from planner.errors import CalibrationInputError
+from planner.io import read_input_text
 
 #: Columns of a trials file (see data/wheel_testbed_trials.csv for their meaning).
 TRIAL_COLUMNS = ("slip_angle_deg", "slip_ratio", "load_N", "Fx_N", "Fy_N", "sinkage_mm")
@@ -115,13 +116,7 @@ class Trials:
 
 def load_trials(path: str) -> Trials:
     """Read a trials CSV (``#`` header lines, then the columns :data:`TRIAL_COLUMNS`)."""
-    try:
-        with open(path, encoding="utf-8") as fh:
-            lines = fh.read().splitlines()
-    except OSError as exc:
-        raise CalibrationInputError(f"trials = '{path}' cannot be read: {exc.strerror}") from None
-    except UnicodeDecodeError:
-        raise CalibrationInputError(f"trials = '{path}' cannot be read: not UTF-8 text") from None
+    lines = read_input_text(path, "trials").splitlines()  # a regular file of bounded size, or one line
     header = "\n".join(ln for ln in lines if ln.startswith("#"))
     body = [ln for ln in lines if ln.strip() and not ln.startswith("#")]
     rows = list(csv.reader(body))

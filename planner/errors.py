@@ -22,6 +22,10 @@ class SoilFileError(InputError):
     """An unreadable or invalid soil file: one line naming the file and the key."""
 
 
+class WheelFileError(InputError):
+    """An unreadable or invalid wheel file: one line naming the file and the key."""
+
+
 class ResultFileError(InputError):
     """A result.json that is missing or not a result: one line, exit status 2."""
 
@@ -46,5 +50,5 @@ class UsageError(InputError):
     """An option that does not apply (a command line, or a library call's argument): one line, exit status 2."""
 
 
-__all__ = ["InputError", "SpecError", "SoilFileError", "ResultFileError", "ResultDataError", "OutputPathError",
+__all__ = ["InputError", "SpecError", "SoilFileError", "WheelFileError", "ResultFileError", "ResultDataError", "OutputPathError",
            "BatchError", "CalibrationInputError", "UsageError"]

@@ -18,7 +18,7 @@ from pathlib import Path
 
 from planner import schedule
 from planner.errors import ResultDataError, ResultFileError
-from planner.io import atomic_write_json, atomic_write_text, check_output_dir, remove_file
+from planner.io import atomic_write_json, atomic_write_text, check_output_dir, read_input_text, remove_file
 from planner.plots import write_plots
 from planner.problem import Problem, with_overrides
 from planner.result import Result, Station
@@ -67,12 +67,13 @@ def write_result(result: Result, out_dir: str | Path, *, plots: bool = False) ->
 
 
 def _read_json(path: str | Path):
+    text = read_input_text(path, "result")  # a regular file of bounded size, or one line
     try:
-        return json.loads(Path(path).read_text())
-    except FileNotFoundError:
-        raise ResultFileError(f"{path}: no such result file") from None
-    except (json.JSONDecodeError, UnicodeDecodeError, IsADirectoryError) as exc:
+        return json.loads(text)
+    except json.JSONDecodeError as exc:
         raise ResultFileError(f"{path}: not a JSON result file ({exc.__class__.__name__})") from None
+    except RecursionError:
+        raise ResultFileError(f"{path}: not a JSON result file (nested too deeply)") from None
 
 
 def read_result_data(path: str | Path):

@@ -175,7 +175,7 @@ def test_cli_wheel_takes_a_soil_file(tmp_path, capsys):
     assert main(["wheel", "--soil", "lunar", "--load", "10", "--slip", "0.2", "--json"]) == 0
     assert capsys.readouterr().out == from_file
     assert main(["wheel", "--soil", str(tmp_path / "none.yaml"), "--load", "10", "--slip", "0.2"]) == 2
-    assert "no such file" in capsys.readouterr().err
+    assert "no such soil file" in capsys.readouterr().err
     assert main(["wheel", "--soil", str(tmp_path), "--load", "10", "--slip", "0.2"]) == 2  # a folder, not a preset
     err = capsys.readouterr().err
     assert "is a folder: allowed a preset name or a soil file" in err and err.count("\n") == 1

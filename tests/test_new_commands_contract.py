@@ -100,7 +100,7 @@ def test_a_batch_worker_ended_by_its_timeout_leaves_no_temporary_file(tmp_path):
 def test_calibrate_trials_that_are_not_text_are_one_line(tmp_path):
     bad = tmp_path / "t.csv"
     bad.write_bytes(b"\xff\xfe\x00garbage")  # before: UnicodeDecodeError traceback
-    with pytest.raises(CalibrationInputError, match="cannot be read"):
+    with pytest.raises(CalibrationInputError, match="not UTF-8 text"):
         load_trials(str(bad))
 
 

@@ -13,6 +13,7 @@ from typing import Any
 import yaml
 
 from planner.errors import SpecError
+from planner.io import read_input_text
 
 
 class _Loader(yaml.SafeLoader):
@@ -76,13 +77,8 @@ def read_yaml_text(text: str, source: str = "<spec>") -> Any:
 
 
 def read_spec_text(path: str | Path) -> str:
-    """The text of a spec file; a one-line :class:`SpecError` if it cannot be read."""
-    try:
-        return Path(path).read_text()
-    except FileNotFoundError:
-        raise SpecError(f"{path}: no such spec file") from None
-    except (IsADirectoryError, PermissionError, UnicodeDecodeError) as exc:
-        raise SpecError(f"{path}: cannot read spec: {exc.__class__.__name__}") from None
+    """The text of a spec file (a regular file of at most :data:`planner.io.INPUT_KINDS`'s size); one-line :class:`SpecError`."""
+    return read_input_text(path, "spec")
 
 
 def read_yaml_file(path: str | Path) -> Any:

@@ -21,7 +21,7 @@ from dynamics.errors import InputError, ParameterError
 from dynamics.params import DEG, Soil
 from dynamics.presets import SOILS
 from planner.errors import SoilFileError
-from planner.io import atomic_write_text
+from planner.io import atomic_write_text, read_input_text
 from planner.spec.fields import BadPreset, MissingKeys, Model, Real, from_preset
 from planner.spec.reading import read_yaml_text
 
@@ -123,13 +123,7 @@ def write_soil_file(path: str | Path, soil: Soil, comment: str = "") -> Path:
 
 def load_soil_file(path: str | Path) -> Soil:
     """Read and validate a soil file; every failure is a one-line :class:`SoilFileError`."""
-    p = Path(path)
-    try:
-        text = p.read_text()
-    except FileNotFoundError:
-        raise SoilFileError(f"soil file '{path}': no such file") from None
-    except (IsADirectoryError, PermissionError, UnicodeDecodeError) as exc:
-        raise SoilFileError(f"soil file '{path}': cannot read: {exc.__class__.__name__}") from None
+    text = read_input_text(path, "soil")  # a regular file of bounded size, or one line
     try:  # the specs' YAML reading: 1e6 is a number, a key given twice and deep nesting are errors
         data = read_yaml_text(text, f"soil file '{path}'")
     except InputError as exc:

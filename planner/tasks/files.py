@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+import os
+import zipfile
 from pathlib import Path
 
 import numpy as np
 
 from planner.errors import ResultFileError
-from planner.io import atomic_write, atomic_write_json, remove_file
+from planner.io import atomic_write, atomic_write_json, open_input, remove_file
 from planner.tasks.plots import write_task_plots
 from planner.tasks.result import RESULT_JSON, TERRAIN_NPZ, TaskResult
 from planner.tasks.work import PassRecord
@@ -47,13 +49,14 @@ def task_result_from_files(data: dict, json_path: str | Path) -> TaskResult:
     missing or unreadable, or the JSON lacks what a task result holds.
     """
     npz_path = Path(json_path).parent / TERRAIN_NPZ
-    try:
-        with np.load(npz_path, allow_pickle=False) as t:
-            terrain = {k: np.asarray(t[k]) for k in t.files}
-    except FileNotFoundError:
+    if not os.path.lexists(npz_path):
         raise ResultFileError(f"{json_path}: a task result needs its {TERRAIN_NPZ} beside it ({npz_path} is "
-                              f"missing)") from None
-    except (OSError, ValueError) as exc:
+                              f"missing)")
+    f = open_input(npz_path, "terrain")  # a regular file of bounded size, or one line
+    try:
+        with f, np.load(f, allow_pickle=False) as t:
+            terrain = {k: np.asarray(t[k]) for k in t.files}
+    except (OSError, ValueError, EOFError, zipfile.BadZipFile) as exc:
         raise ResultFileError(f"{npz_path}: not a terrain file ({exc.__class__.__name__})") from None
     try:
         x, y, z, z0 = (terrain[k] for k in ("x", "y", "z", "z0"))
