@@ -3,7 +3,7 @@
 
 ``testbed-calibrated`` on the k10-testbed wheel, locked (s = -1), rolling (s = 0) and driving
 (s = 0.75), slip angle 0-90 deg in 1 deg steps, evaluated as the calibration does
-(:func:`planner.calibrate.predict`: exact reference model, the lowest sinkage that carries the load;
+(:func:`planner.calibration.predict`: exact reference model, the lowest sinkage that carries the load;
 the force along the heading with the frontal bulldozing included). The load of each line is the mean
 measured load of its trials at 0, 30, 60 and 90 deg, interpolated linearly in between (it falls from
 about 25 to 15 N driving). The measured trials of data/wheel_testbed_trials.csv at those slip ratios
@@ -12,7 +12,7 @@ those angles and loads of 14-23 N, for trials that are not in the file. Between 
 is an interpolation that the file cannot check (README, "Wheel model against the testbed trials").
 
 With ``--cross-validate`` the figure also draws, thin, the model of each leave-one-slip-angle-out fit
-(:func:`planner.calibrate.cross_validate` of :data:`planner.calibrate.TESTBED_FIT` from
+(:func:`planner.calibration.cross_validate` of :data:`planner.calibration.TESTBED_FIT` from
 ``testbed-sand``, the README's calibration; about 2 min with 2 starts): how far the fitted parameters,
 and with them the model between the measured angles, move when one angle is not seen. It prints
 the spread of the lines at 15, 45 and 75 deg.
@@ -41,7 +41,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 from dynamics.presets import soil, wheel  # noqa: E402
-from planner.calibrate import TESTBED_FIT, FitSettings, Trials, cross_validate, load_trials, predict  # noqa: E402
+from planner.calibration import TESTBED_FIT, FitSettings, Trials, cross_validate, load_trials, predict  # noqa: E402
 from planner.io import atomic_savefig  # noqa: E402
 
 SLIPS = (-1.0, 0.0, 0.75)

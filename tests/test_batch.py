@@ -1,4 +1,4 @@
-"""Batch solving (planner.batch, planner.sweep): sweeps expand as specs read, the local pool and a real Dask
+"""Batch solving (planner.batch, planner.batch.sweep): sweeps expand as specs read, the local pool and a real Dask
 LocalCluster give the same results, a bad spec or a timeout fails alone, an interrupted batch goes on where it stopped."""
 
 from __future__ import annotations
@@ -18,7 +18,7 @@ import pytest
 from planner.batch import RECORD, BatchError, Lanes, Job, run_batch
 from planner.output import read_result
 from planner.spec import SpecError, parse_spec
-from planner.sweep import expand_sweep, parse_path, set_path
+from planner.batch.sweep import expand_sweep, parse_path, set_path
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -231,9 +231,9 @@ def test_interrupted_batch_reruns_without_redoing_finished_work(tmp_path):
 
 
 def test_dask_needs_dask_installed(tmp_path, monkeypatch):
-    import planner.batch as batch
+    import planner.batch.runner as runner
 
-    monkeypatch.setattr(batch, "dask_available", lambda: False)
+    monkeypatch.setattr(runner, "dask_available", lambda: False)  # where run_batch looks it up
     spec = _write(tmp_path, "base.yaml", BASE)
     with pytest.raises(BatchError, match=r"need dask\[distributed\]") as info:
         run_batch([spec], tmp_path / "out", dask_local=True)
@@ -279,9 +279,9 @@ def test_cli_batch_exit_codes(tmp_path, capsys, monkeypatch):
         assert main(argv) == 2
         err = capsys.readouterr().err
         assert msg in err and err.count("\n") == 1, err
-    import planner.batch as batch
+    import planner.batch.runner as runner
 
-    monkeypatch.setattr(batch, "dask_available", lambda: False)
+    monkeypatch.setattr(runner, "dask_available", lambda: False)  # where run_batch looks it up
     assert main(["batch", str(spec), "--out", str(tmp_path / "d"), "--dask-local"]) == 2
     err = capsys.readouterr().err
     assert "need dask[distributed]" in err and err.count("\n") == 1
@@ -443,7 +443,7 @@ class _EndedPool:
         import concurrent.futures
 
         job = args[1]
-        fn(*args)  # planner.batch.in_pool_worker(solve_job, job, ...): files, then the record, written
+        fn(*args)  # planner.batch.local.in_pool_worker(solve_job, job, ...): files, then the record, written
         if self.kill_before_record:
             (Path(job.out) / RECORD).unlink()
         fut = concurrent.futures.Future()
@@ -461,10 +461,10 @@ def test_a_local_worker_ended_on_its_timeout_as_it_finishes(tmp_path, monkeypatc
     """One writer wins: a worker that wrote its record (its commit, after its files) before the pool ended it keeps
     it, as a shared-cluster worker that took its token first; ended before its record, the problem is recorded as
     timed out and the files it wrote are discarded, as a late result on a shared cluster is."""
-    import planner.batch as batch
+    import planner.batch.local as local
 
     monkeypatch.setattr(_EndedPool, "kill_before_record", kill_before_record)
-    monkeypatch.setattr(batch, "ProcessPool", _EndedPool)  # where run_local looks it up
+    monkeypatch.setattr(local, "ProcessPool", _EndedPool)  # where run_local looks it up
     spec = _write(tmp_path, "base.yaml", BASE)
     out = tmp_path / "out"
     report = run_batch([spec], out, workers=1, timeout=60.0, progress=False, summary_plots=False)
@@ -492,7 +492,7 @@ def test_a_worker_of_the_run_s_own_cluster_finishing_as_its_timeout_is_recorded(
     async def not_yet():
         pass
 
-    monkeypatch.setattr(batch, "_exit_worker", not_yet)
+    monkeypatch.setattr(batch.dask_cluster, "_exit_worker", not_yet)  # where run_dask looks it up
     # a soil no other test builds: this process's caches (planner.schedule.nlp.build_nlp) do not shorten the build
     spec = _write(tmp_path, "base.yaml", BASE.replace("soil: toyoura", "soil: {preset: toyoura, friction_angle_deg: 33.7}"))
     out = tmp_path / "out"
@@ -535,7 +535,7 @@ def test_a_second_run_over_the_same_folder_is_refused_and_a_dead_run_s_lock_take
     # two runs over one DIR would withdraw each other's attempts and write the same records
     import socket
 
-    from planner.batch import LOCK_FILE
+    from planner.batch.folders import LOCK_FILE
 
     _write(tmp_path, "base.yaml", BASE)
     sweep = _write(tmp_path, "tiny.yaml", SWEEP)

@@ -10,7 +10,7 @@ import pytest
 
 from dynamics.params import DEG
 from dynamics.presets import soil, wheel
-from planner.calibrate import (FIT_RANGES, CalibrationInputError, FitSettings, Trials, fit, load_trials,
+from planner.calibration import (FIT_RANGES, CalibrationInputError, FitSettings, Trials, fit, load_trials,
                                lowest_sinkage, predict, rms_rows, within_exponent_limit)
 from planner.cli import main
 from planner.spec.soil import SoilFileError, load_soil_file, soil_from_argument, write_soil_file
@@ -110,7 +110,7 @@ def test_a_solution_past_the_exponent_limit_is_pulled_back_onto_it():
 
 
 def test_the_testbed_fit_list_is_the_one_the_preset_and_the_readme_name():
-    from planner.calibrate import TESTBED_FIT
+    from planner.calibration import TESTBED_FIT
 
     fit_list = ",".join(TESTBED_FIT)
     assert f"--fit {fit_list}" in soil("testbed-calibrated").source.replace(",\n", ",")

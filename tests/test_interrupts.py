@@ -113,14 +113,15 @@ def test_an_error_raised_while_a_signal_is_pending_is_the_interrupt_in_the_cli(m
 
 def test_an_error_raised_while_a_signal_is_pending_is_not_recorded_as_the_problems_error(tmp_path, monkeypatch):
     import planner.batch as batch
+    import planner.batch.worker as worker  # where solve_job looks solve_spec up
     from planner.interrupts import Interrupted, handle_interrupts
 
     job = batch.Job(name="tiny", spec=str(tmp_path / "tiny.yaml"), out=str(tmp_path / "out"), sha="x")
     (tmp_path / "out").mkdir()
-    monkeypatch.setattr(batch, "solve_spec", _swig_error_after_a_signal(signal.SIGTERM))
+    monkeypatch.setattr(worker, "solve_spec", _swig_error_after_a_signal(signal.SIGTERM))
     with handle_interrupts((signal.SIGTERM,)), pytest.raises(Interrupted) as info:
         batch.solve_job(job)
     assert info.value.exit_status == 143
     assert not (tmp_path / "out" / batch.RECORD).exists()
-    monkeypatch.setattr(batch, "solve_spec", lambda *a, **k: (_ for _ in ()).throw(ValueError("bad spec")))
+    monkeypatch.setattr(worker, "solve_spec", lambda *a, **k: (_ for _ in ()).throw(ValueError("bad spec")))
     assert batch.solve_job(job)["status"] == "error"  # without a signal an error is the problem's

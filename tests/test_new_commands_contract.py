@@ -14,13 +14,14 @@ from pathlib import Path
 
 import pytest
 
-from planner.batch import BatchError, in_pool_worker, run_batch
-from planner.calibrate import CalibrationInputError, load_trials
+from planner.batch import BatchError, run_batch
+from planner.batch.local import in_pool_worker
+from planner.calibration import CalibrationInputError, load_trials
 from planner.cli import main
 from planner.io import atomic_write
 from planner.spec.soil import SoilFileError, load_soil_file
 from planner.spec import SpecError
-from planner.sweep import MAX_SWEEP_POINTS, expand_sweep
+from planner.batch.sweep import MAX_SWEEP_POINTS, expand_sweep
 
 ROOT = Path(__file__).resolve().parents[1]
 TINY = ROOT / "tests" / "data" / "tiny.yaml"
@@ -44,10 +45,10 @@ def test_batch_workers_beyond_the_limit_are_refused_before_any_work(tmp_path, ca
 
 
 def test_batch_never_starts_more_workers_than_problems(tmp_path, monkeypatch):
-    import planner.batch as batch
+    import planner.batch.runner as runner
 
     seen = {}
-    monkeypatch.setattr(batch, "run_local", lambda jobs, done, *, workers, **kw: seen.setdefault("workers", workers))
+    monkeypatch.setattr(runner, "run_local", lambda jobs, done, *, workers, **kw: seen.setdefault("workers", workers))
     run_batch([TINY], tmp_path / "o", workers=64, summary_plots=False)
     assert seen["workers"] == 1
 

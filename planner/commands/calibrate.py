@@ -1,7 +1,7 @@
 """``trenchplan calibrate TRIALS.csv --wheel W --soil BASE --fit a,b,... --out soil.yaml``.
 
 Weighted least-squares fit of the listed soil parameters to measured
-single-wheel trials (:func:`planner.calibrate.calibrate_file`). Writes the
+single-wheel trials (:func:`planner.calibration.calibrate_file`). Writes the
 fitted soil (usable as ``soil: {file: soil.yaml}`` in a spec and as
 ``--soil soil.yaml``), ``<stem>_report.md`` and two PNGs beside it; prints the
 report. ``--progress`` (default when stderr is a terminal): a progress bar over
@@ -17,7 +17,7 @@ import sys
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    from planner.calibrate import FIT_RANGES, FitSettings
+    from planner.calibration import FIT_RANGES, FitSettings
 
     d = FitSettings()
     p.add_argument("trials", help="trials CSV (data/wheel_testbed_trials.csv has the columns)")
@@ -41,7 +41,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     from dynamics.errors import check_range
     from dynamics.presets import wheel
-    from planner.calibrate import FitSettings, calibrate_file
+    from planner.calibration import FitSettings, calibrate_file
     from planner.commands.common import UsageError
     from planner.io import check_output_file
     from planner.spec.soil import soil_from_argument
@@ -61,7 +61,7 @@ def run(args: argparse.Namespace) -> int:
     print(out["report"], end="")
     print(f"wrote {', '.join(str(p) for p in out['paths'].values())}")
     if not out["result"].improved:
-        from planner.calibrate import not_improved_text
+        from planner.calibration import not_improved_text
 
         print(f"trenchplan calibrate: not an improvement: {not_improved_text(out['result'])}", file=sys.stderr)
         return 1

@@ -185,4 +185,5 @@ def dump_point(point: SweepPoint, sweep: Sweep) -> str:
         point.data, sort_keys=False, default_flow_style=None)
 
 
-__all__ = ["MAX_SWEEP_POINTS", "Sweep", "SweepPoint", "is_sweep", "parse_path", "set_path", "expand_sweep", "dump_point"]
+__all__ = ["MAX_SWEEP_POINTS", "Sweep", "SweepPoint", "is_sweep", "parse_path", "set_path", "expand_sweep",
+           "dump_point"]
