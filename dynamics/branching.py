@@ -21,6 +21,7 @@ solver would never see the switch.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import casadi as ca
@@ -147,6 +148,15 @@ class Ops:
         w = self._w(width)
         a = ca.sqrt(x * x + w * w)
         return x / a * f(a)
+
+
+def tan(x, numeric=math.tan):
+    """tan of a number by ``numeric`` (math.tan), of a casadi expression by casadi's tan.
+
+    A soil field may be a symbol (:meth:`dynamics.params.Soil.with_symbols`), and math.tan of a
+    symbol is NaN, not an error.
+    """
+    return ca.tan(x) if isinstance(x, (ca.SX, ca.MX)) else numeric(x)
 
 
 def _is_scalar(x) -> bool:

@@ -61,7 +61,7 @@ from typing import Literal, get_args
 
 import casadi as ca
 
-from .branching import EXACT, Ops
+from .branching import EXACT, Ops, tan
 from .kinematics import spin_ratio
 from .params import Rover, Soil
 
@@ -207,7 +207,7 @@ def lateral_capacity(soil: Soil, wheel, state: dict):
     Side-wall bulldozing would add to it, so this is conservative.
     """
     area = wheel.radius * wheel.width * (state["entry_angle"] - state["exit_angle"])
-    return soil.cohesion * area + state["Fz"] * math.tan(soil.friction_angle)
+    return soil.cohesion * area + state["Fz"] * tan(soil.friction_angle)
 
 
 def lateral_margin(soil: Soil, wheel, states: dict[str, dict], slip_angles: dict[str, object],

@@ -69,14 +69,26 @@ def newton_sinkage(fz: ca.Function, wheel: Wheel, load, slip_ratio, slip_angle, 
     return ca.exp(ell)
 
 
-@functools.lru_cache(maxsize=None)
-def load_function(state, soil: Soil, wheel: Wheel, ops: Ops) -> ca.Function:
+def load_function(state, soil: Soil, wheel: Wheel, ops: Ops):
     """(sinkage, slip_ratio, slip_angle) -> (Fz, dFz/dsinkage) of a wheel model, for :func:`newton_sinkage`.
 
     ``state(soil, wheel, sinkage, slip_ratio, slip_angle, ops) -> dict`` is the
     model's fixed-sinkage state (closed form or reference); cached per model,
-    soil, wheel and variant.
+    soil, wheel and variant. A soil with symbolic fields (:meth:`Soil.with_symbols`)
+    gets a Function of them too, called with those symbols (not cached).
     """
+    fields = [v for v in vars(soil).values() if isinstance(v, ca.SX)]
+    if not fields:
+        return _load_function(state, soil, wheel, ops)
+    symbols = ca.symvar(ca.vertcat(*fields))
+    z, s, b = ca.SX.sym("sinkage"), ca.SX.sym("slip_ratio"), ca.SX.sym("slip_angle")
+    fz = state(soil, wheel, z, s, b, ops)["Fz"]
+    f = ca.Function("parametric_fz", [z, s, b, ca.vertcat(*symbols)], [fz, ca.jacobian(fz, z)])
+    return lambda sinkage, slip_ratio, slip_angle: f(sinkage, slip_ratio, slip_angle, ca.vertcat(*symbols))
+
+
+@functools.lru_cache(maxsize=None)
+def _load_function(state, soil: Soil, wheel: Wheel, ops: Ops) -> ca.Function:
     z, s, b = ca.SX.sym("sinkage"), ca.SX.sym("slip_ratio"), ca.SX.sym("slip_angle")
     fz = state(soil, wheel, z, s, b, ops)["Fz"]
     name = getattr(state, "__name__", "wheel").replace("_state", "") + "_fz"

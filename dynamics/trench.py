@@ -53,7 +53,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from .branching import EXACT, Ops
+from .branching import EXACT, Ops, tan
 from .errors import InputError, ParameterError, check_range
 from .params import MIN_SINKAGE, Soil, Wheel, check_state
 from .polyline import polyline_area, profile_on_grid
@@ -104,7 +104,7 @@ def _check_inputs(wheel: Wheel, sinkage, slip_ratio, slip_angle) -> None:
 
 def _paper_section(soil: Soil, wheel: Wheel, sinkage, slip_ratio, a, ops: Ops) -> dict:
     """``paper`` reading, a = |beta| >= 0: vertices and features (unmirrored)."""
-    T = np.tan(soil.friction_angle)
+    T = tan(soil.friction_angle, np.tan)
     sep = soil_separation(wheel, sinkage, a, ops, trench_model="paper")
     rem = grouser_removal(soil, wheel, sep, slip_ratio, a, ops, trench_model="paper")
     flow = inward_flow(soil, wheel, sinkage, a, sep, rem, ops)

@@ -58,7 +58,7 @@ import math
 
 import casadi as ca
 
-from .branching import Ops
+from .branching import Ops, tan
 from .kinematics import MIN_SPIN_RATIO, spin_ratio
 
 #: Regime boundaries of the soil split [rad] (Sec. II-B-1).
@@ -157,7 +157,7 @@ def grouser_removal(soil, wheel, sep: dict, slip_ratio, a, ops: Ops, *, trench_m
     ``A_rot_free`` is the unbounded eq. 3 value.
     """
     b = wheel.width
-    tan_phi = math.tan(soil.friction_angle)
+    tan_phi = tan(soil.friction_angle)
     low = sep["low"]
     rho = spin_ratio(slip_ratio, ops, floor=MIN_SPIN_RATIO if trench_model == "paper" else 0.0)
     a_rot_free = wheel.grouser_fill * wheel.grouser_height * b * rho
@@ -231,7 +231,7 @@ def inward_flow(soil, wheel, sinkage, a, sep: dict, rem: dict, ops: Ops) -> dict
 
     Returns d, h_L3, h_R3, p3 [m], the bottom's left end y_b [m] and y_d [m].
     """
-    T = math.tan(soil.friction_angle)
+    T = tan(soil.friction_angle)
     b = wheel.width
     h0 = sinkage
     low = sep["low"]
@@ -302,7 +302,7 @@ def deposition(soil, wheel, a, sep: dict, rem: dict, flow: dict, ops: Ops) -> di
 
     Returns the fill level ``m`` above the trench bottom and notch width ``B`` [m].
     """
-    T = math.tan(soil.friction_angle)
+    T = tan(soil.friction_angle)
     area = rem["A_aside"]
     d, p3, y_b = flow["d"], flow["p3"], flow["y_b"]
     L = LENGTH_WIDTH

@@ -91,7 +91,7 @@ import math
 
 import casadi as ca
 
-from .branching import Ops
+from .branching import Ops, tan
 from .trench_flow import AREA_WIDTH, LENGTH_WIDTH, sqrt_pos, where_all
 
 #: Guards [m] of divisions by lengths that are positive inside the model's domain.
@@ -125,7 +125,7 @@ def pre_deposition(soil, wheel, sinkage, a, sep: dict, rem: dict, ops: Ops) -> d
     whose side areas hold the peaks in range). Below 10 deg the centred trench is
     no deeper than the literal one (even piles), so depth <= h0 holds.
     """
-    T = math.tan(soil.friction_angle)
+    T = tan(soil.friction_angle)
     h0 = sinkage
     low = sep["low"]
     w, bc = sep["w"], wheel.width * ca.cos(a)
@@ -207,7 +207,7 @@ def deposition_reference(soil, wheel, sinkage, a, sep: dict, rem: dict, pre: dic
     ``depth``, ``bottom_width``, ``step_width``, ``step_height``, ``pile_left``,
     ``pile_right`` [m].
     """
-    T = math.tan(soil.friction_angle)
+    T = tan(soil.friction_angle)
     L = LENGTH_WIDTH
     bc = wheel.width * ca.cos(a)
     area = rem["A_aside"]

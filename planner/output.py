@@ -16,7 +16,7 @@ import math
 from dataclasses import fields
 from pathlib import Path
 
-from planner import schedule
+from planner import robust, schedule
 from planner.errors import ResultDataError, ResultFileError
 from planner.io import atomic_write_json, atomic_write_text, check_output_dir, read_input_text, remove_file
 from planner.plots import write_plots
@@ -110,7 +110,10 @@ def solve_problem(problem: Problem, out_dir: str | Path, *, progress: bool = Fal
     ``solve(problem, progress=...) -> Result`` replaces :func:`planner.schedule.solve` (the batch
     passes one that keeps a built :class:`planner.schedule.ScheduleSolver` per structure).
     """
-    result = (schedule.solve if solve is None else solve)(problem, progress=progress)
+    if problem.robust is not None:  # the robust solver, whatever ``solve`` is (a cache of single-soil solvers)
+        result = robust.solve(problem, progress=progress)
+    else:
+        result = (schedule.solve if solve is None else solve)(problem, progress=progress)
     return result, write_result(result, out_dir, plots=plots)
 
 

@@ -13,7 +13,9 @@ Figures (file names in :data:`FIGURES`):
 * ``traction.png`` -- net traction margin, rocker moment and wheel torque per
   station;
 * ``trench.png`` -- the whole trench z(x, y): a depth map seen from above and
-  a 3-D surface.
+  a 3-D surface;
+* ``robust.png`` (a robust schedule only) -- the trench's depth on every soil
+  scenario and its spread, their cross-sections, their least traction margins.
 
 Lengths are drawn in mm (the K10 mini trenches are a few cm), angles in deg.
 """
@@ -37,6 +39,8 @@ from planner.io import atomic_savefig, check_output_dir  # noqa: E402
 from planner.result import Result  # noqa: E402
 
 FIGURES = ("schedule.png", "sections.png", "traction.png", "trench.png")
+#: The extra figure of a robust schedule (:func:`plot_robust`).
+ROBUST_FIGURE = "robust.png"
 MM = 1e3
 
 _STATUS_COLOUR = {"success": "tab:green", "infeasible": "tab:red", "not-converged": "tab:orange",
@@ -280,6 +284,55 @@ def plot_trench(result: Result, stations: Sequence[int] | None = None):
     return fig
 
 
+def plot_robust(result: Result):
+    """Figure of a robust schedule: the trench's depth on every soil scenario along x (and their spread), the
+    cross-sections at the middle station, and each scenario's least traction margin, robust against nominal."""
+    rob = result.robust
+    x = result.column("x")
+    target = np.asarray(result.profiles.target, dtype=float)
+    depth = np.array([sc.depth for sc in rob.scenarios], dtype=float) * MM          # scenarios x stations
+    fig = plt.figure(figsize=(12, 7.5))
+    grid = fig.add_gridspec(2, 2, height_ratios=(1.1, 1))
+    ax = fig.add_subplot(grid[0, :])
+    ax.fill_between(x, np.nanmin(depth, axis=0), np.nanmax(depth, axis=0), color="tab:brown", alpha=0.2,
+                    label=f"spread over {len(rob.scenarios)} soils")
+    for sc, d in zip(rob.scenarios, depth):
+        ax.plot(x, d, "-", lw=0.8, color="tab:red" if sc.status != "success" else "tab:brown", alpha=0.7)
+    ax.plot(x, result.column("depth") * MM, "-", color="k", lw=1.6, label="the spec's soil")
+    ax.plot(x, np.maximum(-target.min(axis=1), 0) * MM, "k--", lw=1.2, label="target depth")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("trench depth [mm]")
+    ax.invert_yaxis()
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8, loc="lower right")
+    ax.set_title(f"objective: {rob.objective}; red: a soil the schedule fails on", fontsize=9)
+    k = len(x) // 2
+    ax2 = fig.add_subplot(grid[1, 0])
+    y = np.asarray(result.profiles.y) * MM
+    for sc in rob.scenarios:
+        ax2.plot(y, np.asarray(sc.achieved[k], dtype=float) * MM, lw=0.9, label=sc.name)
+    ax2.plot(y, target[k] * MM, "k--", lw=1.4, label="target")
+    ax2.set_xlabel("lateral position y [mm]")
+    ax2.set_ylabel("height z [mm]")
+    ax2.set_title(f"cross-sections at x = {x[k]:.3g} m", fontsize=9)
+    ax2.grid(alpha=0.3)
+    ax2.legend(fontsize=6, ncol=2)
+    ax3 = fig.add_subplot(grid[1, 1])
+    pos = np.arange(len(rob.scenarios))
+    ax3.bar(pos - 0.2, [sc.least_traction_margin for sc in rob.scenarios], 0.4, label="robust schedule",
+            color="tab:green")
+    ax3.bar(pos + 0.2, [sc.nominal_least_traction_margin for sc in rob.scenarios], 0.4,
+            label="schedule for the spec's soil alone", color="0.6")
+    ax3.axhline(0, color="k", lw=0.8)
+    ax3.set_xticks(pos, [sc.name for sc in rob.scenarios], rotation=45, ha="right", fontsize=7)
+    ax3.set_ylabel("least traction margin [N]")
+    ax3.grid(alpha=0.3, axis="y")
+    ax3.legend(fontsize=7)
+    fig.suptitle(_title(result, "the trench on every soil scenario"), fontsize=10)
+    fig.tight_layout()
+    return fig
+
+
 def write_plots(result: Result, out_dir: str | Path, stations: Sequence[int] | None = None) -> dict[str, Path]:
     """Draw every figure of :data:`FIGURES` into ``out_dir``; return the paths by file name.
 
@@ -293,8 +346,10 @@ def write_plots(result: Result, out_dir: str | Path, stations: Sequence[int] | N
         check_range("stations", i, -n, n - 1)
     makers = {"schedule.png": plot_schedule, "sections.png": lambda r: plot_sections(r, stations),
               "traction.png": plot_traction, "trench.png": lambda r: plot_trench(r, stations)}
+    if result.robust is not None:
+        makers[ROBUST_FIGURE] = plot_robust
     paths = {}
-    for name in FIGURES:
+    for name in makers:
         if not result.stations:
             break
         fig = makers[name](result)
@@ -305,5 +360,5 @@ def write_plots(result: Result, out_dir: str | Path, stations: Sequence[int] | N
     return paths
 
 
-__all__ = ["FIGURES", "plot_schedule", "plot_sections", "plot_traction", "plot_trench", "choose_stations",
+__all__ = ["FIGURES", "ROBUST_FIGURE", "plot_robust", "plot_schedule", "plot_sections", "plot_traction", "plot_trench", "choose_stations",
            "write_plots"]

@@ -183,6 +183,43 @@ class SolverOptions:
     compile: bool = False
 
 
+#: How a robust schedule weighs its scenarios: the worst scenario's objective (an epigraph variable) or the mean.
+ROBUST_OBJECTIVES: tuple[str, ...] = ("worst", "mean")
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """One soil a robust schedule must work on.
+
+    ``name``: a preset's or file's name, ``nominal`` for the spec's own soil, ``sample-K`` for a
+    Latin-hypercube sample; ``changes``: the spec's soil fields this soil changes, as
+    (spec key, value) pairs in the spec's units (``friction_angle_deg`` in degrees), for reports.
+    """
+
+    name: str
+    soil: Soil
+    changes: tuple[tuple[str, float], ...] = ()
+
+
+@dataclass(frozen=True)
+class Robust:
+    """The scenarios of a robust schedule (:mod:`planner.robust`) and how they are weighed.
+
+    One schedule (s_t, beta_t, s_d per station) must keep every constraint on every
+    scenario's soil; ``objective`` "worst" minimises the largest scenario objective, "mean"
+    their mean (docs/robust.md).
+    """
+
+    scenarios: tuple[Scenario, ...]
+    objective: Literal["worst", "mean"] = "worst"
+
+    def __post_init__(self) -> None:
+        if not self.scenarios:
+            raise ValueError("robust: at least one scenario is needed")
+        if self.objective not in ROBUST_OBJECTIVES:
+            raise ValueError(f"robust.objective = {self.objective!r}: allowed {', '.join(ROBUST_OBJECTIVES)}")
+
+
 @dataclass(frozen=True)
 class Problem:
     """One schedule problem: who digs, where, toward which cross-section, under which limits.
@@ -223,6 +260,8 @@ class Problem:
     solver : SolverOptions
     description : str
         The spec's comment on what it shows.
+    robust : Robust or None
+        The soils one schedule must work on (:mod:`planner.robust`); None: ``soil`` alone.
     """
 
     name: str
@@ -241,6 +280,7 @@ class Problem:
     trench_model: Literal["reference", "paper"] = DEFAULT_TRENCH_MODEL
     solver: SolverOptions = field(default_factory=SolverOptions)
     description: str = ""
+    robust: Robust | None = None
 
     def __post_init__(self) -> None:
         if self.trenching_wheel not in WHEEL_POSITIONS:
@@ -271,8 +311,16 @@ class Problem:
         return self.x / self.speed
 
     def to_dict(self) -> dict:
-        """Plain-data form (JSON-able apart from infinities)."""
-        return asdict(self)
+        """Plain-data form (JSON-able apart from infinities); ``robust`` only when there are scenarios."""
+        d = asdict(self)
+        if self.robust is None:
+            del d["robust"]
+        return d
+
+    @property
+    def nominal(self) -> "Problem":
+        """The problem on its own soil alone (``robust`` dropped)."""
+        return replace(self, robust=None) if self.robust is not None else self
 
 
 def with_overrides(planned, *, trench_model: str | None = None, compile: bool | None = None):

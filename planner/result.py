@@ -155,6 +155,52 @@ class Profiles:
     achieved: list[list[float]]
 
 
+@dataclass
+class ScenarioOutcome:
+    """One soil scenario of a robust schedule, on the exact models.
+
+    ``changes``: the spec's soil fields this soil changes (spec keys and units, e.g.
+    ``friction_angle_deg``); ``status``: "success", "verification-failed" (a constraint group
+    fails on this soil) or "target-not-reached"; ``rms_error``: the worst station's RMS profile
+    error [m]; ``least_traction_margin``: min over stations of net traction - required margin [N];
+    ``depth`` [m] and ``achieved`` (heights z[station][j] [m]) the trench it digs. The
+    ``nominal_*`` fields: the same for the schedule optimised on the spec's soil alone (NaN if
+    there is none).
+    """
+
+    name: str
+    changes: dict[str, float]
+    status: str
+    message: str
+    rms_error: float
+    least_traction_margin: float
+    exact_objective: float
+    depth: list[float]
+    achieved: list[list[float]]
+    nominal_status: str = ""
+    nominal_rms_error: float = math.nan
+    nominal_least_traction_margin: float = math.nan
+
+
+@dataclass
+class RobustSummary:
+    """What a robust schedule does on each of its soils (:mod:`planner.robust`).
+
+    ``objective``: "worst" or "mean"; ``soil_inputs``: the soil fields the scenarios differ in
+    (NLP parameters); ``nominal_schedule``: the schedule optimised on the spec's soil alone,
+    rows ``s_t``, ``beta_t_deg``, ``s_d`` (empty if that solve found none).
+    """
+
+    objective: str
+    scenarios: list[ScenarioOutcome]
+    soil_inputs: list[str] = field(default_factory=list)
+    nominal_schedule: dict[str, list[float]] = field(default_factory=dict)
+
+    @property
+    def all_success(self) -> bool:
+        return all(s.status == "success" for s in self.scenarios)
+
+
 class _IntervalView(TypedDict, total=False):
     lo: float | None
     hi: float | None
@@ -209,6 +255,8 @@ class Result:
     #: The reading of the trench model planned on and verified on (dynamics.trench). A result.json
     #: without the key was written before readings existed: the paper reading was the only one then.
     trench_model: Literal["reference", "paper"] = "paper"
+    #: A robust schedule's scenarios (None: a single-soil schedule; result.json then has no ``robust``).
+    robust: RobustSummary | None = None
 
     def __post_init__(self) -> None:
         if self.status not in STATUSES:
@@ -247,6 +295,8 @@ class Result:
         }
         if self.problem is not None:
             d["problem"] = self.problem
+        if self.robust is not None:
+            d["robust"] = asdict(self.robust)
         if include_warm_start and self.warm_start is not None:
             d["warm_start"] = self.warm_start.to_dict()
         return _jsonable(d)
@@ -310,6 +360,10 @@ def _nan_for_null(obj):
         d["verification"]["groups"] = {k: math.nan if v is None else v for k, v in d["verification"]["groups"].items()}
     if isinstance(d.get("stations"), list):
         d["stations"] = [_numbers(s, Station) if isinstance(s, dict) else s for s in d["stations"]]
+    if isinstance(d.get("robust"), dict) and isinstance(d["robust"].get("scenarios"), list):
+        r = dict(d["robust"])
+        r["scenarios"] = [_scenario_numbers(s) if isinstance(s, dict) else s for s in r["scenarios"]]
+        d["robust"] = r
     if isinstance(d.get("profiles"), dict):
         p = dict(d["profiles"])
         for key in ("target", "achieved"):
@@ -318,6 +372,19 @@ def _nan_for_null(obj):
                           for row in p[key]]
         d["profiles"] = p
     return d
+
+
+def _nan_list(v):
+    return [math.nan if x is None else _nan_list(x) if isinstance(x, list) else x for x in v] if isinstance(v, list) else v
+
+
+def _scenario_numbers(d: dict) -> dict:
+    out = _numbers(d, ScenarioOutcome)
+    for key in ("depth", "achieved"):
+        out[key] = _nan_list(out.get(key))
+    if isinstance(out.get("changes"), dict):
+        out["changes"] = {k: math.nan if v is None else v for k, v in out["changes"].items()}
+    return out
 
 
 def _numbers(d: dict, cls) -> dict:
@@ -344,4 +411,4 @@ def _jsonable(obj):
 
 
 __all__ = ["STATUSES", "CONSTRAINT_GROUPS", "ResultDataError", "WarmStart", "SolverStats", "Verification", "Station",
-           "Profiles", "Result"]
+           "Profiles", "ScenarioOutcome", "RobustSummary", "Result"]

@@ -18,7 +18,8 @@ import math
 import numpy as np
 
 from planner.problem import Problem
-from planner.schedule.stage import EVAL_EXTRA, StageKey, eval_stage, grid_weights, profile_cost_matrix_function, unpack
+from planner.schedule.stage import (EVAL_EXTRA, StageKey, eval_stage, grid_weights, parametric_soil,
+                                   profile_cost_matrix_function, soil_values, unpack)
 
 #: Station-local constraint groups (the same at every station: the physics does not depend on the target).
 STATION_GROUPS = ("traction", "lateral", "torque", "sinkage")
@@ -39,19 +40,22 @@ def weighted_points(problem: Problem) -> np.ndarray:
     return idx if idx.size else np.arange(len(problem.target.y))
 
 
-def stage_key(problem: Problem, *, exact: bool, model: str | None = None, weighted_only: bool = False) -> StageKey:
+def stage_key(problem: Problem, *, exact: bool, model: str | None = None, weighted_only: bool = False,
+              soil_inputs: tuple[str, ...] = ()) -> StageKey:
     """StageKey of ``problem`` for the exact or the NLP's smooth variant.
 
     ``weighted_only``: the lateral grid reduced to :func:`weighted_points` (the NLP's stage).
+    ``soil_inputs``: soil fields that are inputs of the stage Functions (one build for every soil
+    differing only in them; :attr:`planner.schedule.stage.StageKey.soil_inputs`).
     """
     y = np.asarray(problem.target.y, dtype=float)
     if weighted_only:
         y = y[weighted_points(problem)]
     return StageKey(
-        soil=problem.soil, rover=problem.rover, trenching=problem.trenching_wheel,
+        soil=parametric_soil(problem.soil, soil_inputs), rover=problem.rover, trenching=problem.trenching_wheel,
         y=tuple(float(v) for v in y), model=model or problem.solver.model,
         sharpness=None if exact else float(problem.solver.sharpness), slip_sinkage=problem.slip_sinkage,
-        load_model=problem.load_model, trench_model=problem.trench_model,
+        load_model=problem.load_model, trench_model=problem.trench_model, soil_inputs=tuple(soil_inputs),
     )
 
 
@@ -83,19 +87,23 @@ def _stage_inputs(problem: Problem, u: np.ndarray) -> np.ndarray:
     return np.vstack([u, np.full(u.shape[1], zf)])
 
 
-def evaluate(problem: Problem, s_t, beta_t, s_d, *, exact: bool = True, model: str | None = None) -> dict:
+def evaluate(problem: Problem, s_t, beta_t, s_d, *, exact: bool = True, model: str | None = None,
+             soil_inputs: tuple[str, ...] = ()) -> dict:
     """Evaluate a schedule station by station (sinkages from loads).
 
     Returns a dict of arrays over stations: every name of
     :data:`planner.schedule.stage.STAGE_OUTPUTS` and :data:`planner.schedule.stage.EVAL_EXTRA`
-    plus ``z`` (achieved profiles, stations x grid [m]).
+    plus ``z`` (achieved profiles, stations x grid [m]). ``soil_inputs``: evaluate with a stage
+    taking these soil fields as inputs (:func:`stage_key`; the same numbers to rounding, one
+    build for many soils).
     """
-    key = stage_key(problem, exact=exact, model=model)
+    key = stage_key(problem, exact=exact, model=model, soil_inputs=soil_inputs)
     n = problem.n_stations
     f = eval_stage(key, problem.sinkage_mode == "fixed").map(n)
     u = np.vstack([np.asarray(s_t, float), np.asarray(beta_t, float), np.asarray(s_d, float)])
     wq = grid_weights(problem.target.y, problem.target.weight)
-    out, z, extra = f(_stage_inputs(problem, u), problem.target.z_array().T, wq, problem.speed)
+    soil = [soil_values(problem.soil, key.soil_inputs)] if key.soil_inputs else []
+    out, z, extra = f(_stage_inputs(problem, u), problem.target.z_array().T, wq, problem.speed, *soil)
     res = unpack(np.asarray(out))
     res.update(unpack(np.asarray(extra), EVAL_EXTRA))
     res["z"] = np.asarray(z).T

@@ -29,7 +29,7 @@ from planner.schedule.compiled import compile_all
 from planner.schedule.evaluation import evaluate, nlp_target, stage_key, station_weights
 from planner.problem import Problem
 from planner.result import WarmStart
-from planner.schedule.stage import PARAMETRIC, STAGE_OUTPUTS, StageKey, n_variables, nlp_stage
+from planner.schedule.stage import PARAMETRIC, STAGE_OUTPUTS, StageKey, n_variables, nlp_stage, soil_values
 
 #: Sinkage variables are scaled by this [m].
 Z_SCALE = 0.01
@@ -186,7 +186,7 @@ class NLP:
         target, wq, speed, weights, k = P["target"], P["w"], P["speed"], P["weights"], P["sharpness"]
         # per-station objective coefficients: profile mean over stations, energy dx / v
         coef = ca.vertcat(ca.repmat(weights[0] / n, 1, n), weights[2] * P["dxw"].T / speed)
-        d = (_compiled_derivatives if dict(options).get("compile") else _stage_derivatives)(key.stage, lay.rows)
+        d = derivatives(key.stage, lay.rows, bool(dict(options).get("compile")))
         smooth = smoothness(X, P["dt"], n) * weights[1]
         fk, g_st = d["value"].map(n)(X, target, wq, speed, coef, k)
         f = ca.sum2(fk) + smooth
@@ -209,7 +209,10 @@ class NLP:
             "hess_lag": ca.Function("hess_lag", [x, p, lam_f, lam_g], [ca.triu(hess)],
                                     ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"]),
         }
-        nlp = {"x": x, "p": p, "f": f, "g": g}
+        self._instances({"x": x, "p": p, "f": f, "g": g}, fns, options)
+
+    def _instances(self, nlp: dict, fns: dict, options: tuple) -> None:
+        """The IPOPT instances of the NLP ``nlp`` with the derivative Functions ``fns``: cold, warm, level, rough."""
         base = {"expand": False, "print_time": False, "record_time": True, **ipopt_options(options)}
         base.update(fns)
         self.cold = ca.nlpsol("schedule", "ipopt", nlp, base)
@@ -241,36 +244,14 @@ class NLP:
     def bounds(self, problem: Problem, backoff: dict[str, np.ndarray]):
         """(lbx, ubx, lbg, ubg); ``backoff`` tightens traction, lateral, torque, sinkage per station."""
         lay = self.layout
-        c, n, r = problem.constraints, problem.n_stations, problem.rover.wheel.radius
-        zmax = min(c.max_sinkage, 1.8 * r)
-        lo_x, hi_x = {}, {}
-        for v, iv in (("s_t", c.slip_ratio_t), ("beta_t", c.slip_angle_t), ("s_d", c.slip_ratio_d)):
-            lo_x[v], hi_x[v] = iv.lo, iv.hi
-        zub = np.maximum(zmax - backoff.get("sinkage", 0.0), MIN_SINKAGE) / Z_SCALE
-        for v in lay.sinkages:
-            lo_x[v], hi_x[v] = MIN_SINKAGE / Z_SCALE, zub
-        if problem.sinkage_mode == "fixed":
-            lo_x["z_t"] = hi_x["z_t"] = problem.fixed_sinkage / Z_SCALE
+        n = problem.n_stations
+        lo_x, hi_x, lo, hi = box_bounds(problem, lay, backoff)
         lbx = np.vstack([np.broadcast_to(lo_x[v], n) for v in lay.variables]).ravel(order="F")
         ubx = np.vstack([np.broadcast_to(hi_x[v], n) for v in lay.variables]).ravel(order="F")
-        lo, hi = {}, {}
-        tmax = c.max_torque - backoff.get("torque", 0.0)
-        on = c.enforce_traction
-        lo["traction"] = (c.traction_margin + backoff.get("traction", 0.0)) if on else -np.inf
-        lo["lateral"] = backoff.get("lateral", 0.0) if on else -np.inf
-        hi["traction"] = hi["lateral"] = np.inf
-        for t in ("torque_t", "torque_df", "torque_dr", "torque_p"):
-            lo[t], hi[t] = -tmax, tmax
-        for e in ("res_df", "res_dr", "res_t", "res_p"):
-            lo[e] = hi[e] = 0.0
         lbg = np.vstack([np.broadcast_to(lo[k], n) for k in lay.rows]).ravel(order="F")
         ubg = np.vstack([np.broadcast_to(hi[k], n) for k in lay.rows]).ravel(order="F")
-        if n > 1:
-            dt = np.diff(problem.t)
-            rate = np.array([c.rate_slip_ratio_t, c.rate_slip_angle_t, c.rate_slip_ratio_d])[:, None] * dt
-            lbg = np.concatenate([lbg, (-rate).ravel(order="F")])
-            ubg = np.concatenate([ubg, rate.ravel(order="F")])
-        return lbx, ubx, lbg, ubg
+        lo_r, hi_r = rate_bounds(problem)
+        return lbx, ubx, np.concatenate([lbg, lo_r]), np.concatenate([ubg, hi_r])
 
     def run(self, x0, p, bnds, warm: WarmStart | None = None, level: bool = False, rough: bool = False) -> dict:
         """One IPOPT run from x0 (clipped into the bounds); warm-start mode when ``warm`` has multipliers.
@@ -308,6 +289,44 @@ def _last_step_unregularised(stats: dict) -> bool:
     return len(sizes) > 0 and float(sizes[-1]) == 0.0
 
 
+def box_bounds(problem: Problem, layout: Layout, backoff: dict[str, np.ndarray]):
+    """(lo_x, hi_x, lo_g, hi_g): per-station bounds of each variable (scaled) and each row of ``layout``.
+
+    Each value is a scalar or an array over stations (``backoff`` tightens traction, lateral,
+    torque and sinkage per station).
+    """
+    c, r = problem.constraints, problem.rover.wheel.radius
+    zmax = min(c.max_sinkage, 1.8 * r)
+    lo_x, hi_x = {}, {}
+    for v, iv in (("s_t", c.slip_ratio_t), ("beta_t", c.slip_angle_t), ("s_d", c.slip_ratio_d)):
+        lo_x[v], hi_x[v] = iv.lo, iv.hi
+    zub = np.maximum(zmax - backoff.get("sinkage", 0.0), MIN_SINKAGE) / Z_SCALE
+    for v in layout.sinkages:
+        lo_x[v], hi_x[v] = MIN_SINKAGE / Z_SCALE, zub
+    if problem.sinkage_mode == "fixed":
+        lo_x["z_t"] = hi_x["z_t"] = problem.fixed_sinkage / Z_SCALE
+    lo, hi = {}, {}
+    tmax = c.max_torque - backoff.get("torque", 0.0)
+    on = c.enforce_traction
+    lo["traction"] = (c.traction_margin + backoff.get("traction", 0.0)) if on else -np.inf
+    lo["lateral"] = backoff.get("lateral", 0.0) if on else -np.inf
+    hi["traction"] = hi["lateral"] = np.inf
+    for t in ("torque_t", "torque_df", "torque_dr", "torque_p"):
+        lo[t], hi[t] = -tmax, tmax
+    for e in ("res_df", "res_dr", "res_t", "res_p"):
+        lo[e] = hi[e] = 0.0
+    return lo_x, hi_x, lo, hi
+
+
+def rate_bounds(problem: Problem) -> tuple[np.ndarray, np.ndarray]:
+    """(lower, upper) bounds of the rate rows: the (s_t, beta_t, s_d) differences of consecutive stations."""
+    n, c = problem.n_stations, problem.constraints
+    if n < 2:
+        return np.zeros(0), np.zeros(0)
+    rate = np.array([c.rate_slip_ratio_t, c.rate_slip_angle_t, c.rate_slip_ratio_d])[:, None] * np.diff(problem.t)
+    return (-rate).ravel(order="F"), rate.ravel(order="F")
+
+
 @functools.lru_cache(maxsize=8)
 def build_nlp(key: StructureKey, options: tuple) -> NLP:
     """The NLP of ``key`` (built once per structure and IPOPT options)."""
@@ -330,6 +349,15 @@ def station_derivatives(key: StructureKey) -> dict[str, ca.Function]:
     benchmarks time that compilation on these.
     """
     return _stage_derivatives(key.stage, key.layout.rows)
+
+
+def derivatives(stage: StageKey, rows: tuple[str, ...], compile: bool = False) -> dict[str, ca.Function]:
+    """The per-station Functions of ``stage`` (value, Jacobian, gradient, Hessian; module doc), compiled to C if ``compile``.
+
+    Inputs of each: (x scaled, target, w, speed, [coef,] [lam,] sharpness[, soil]); ``soil`` only
+    when the stage has :attr:`planner.schedule.stage.StageKey.soil_inputs`. Cached per (stage, rows).
+    """
+    return (_compiled_derivatives if compile else _stage_derivatives)(stage, rows)
 
 
 def station_function(key: StructureKey) -> ca.Function:
@@ -375,8 +403,10 @@ def _stage_derivatives(stage: StageKey, rows: tuple[str, ...]) -> dict[str, ca.F
     x = ca.SX.sym("x", nv)
     target, wq, speed = ca.SX.sym("target", ny), ca.SX.sym("w", ny), ca.SX.sym("speed")
     coef, lam, k = ca.SX.sym("coef", 2), ca.SX.sym("lam", len(rows)), ca.SX.sym("sharpness")
+    # a stage with soil inputs (StageKey.soil_inputs) takes them last, after the sharpness
+    soil = [ca.SX.sym("soil", len(stage.soil_inputs))] if stage.soil_inputs else []
     V = x * ca.DM(Layout(1, ny, stage.free_pivot).scale)
-    out, _z = nlp_stage(stage)(V, target, wq, speed, k)
+    out, _z = nlp_stage(stage)(V, target, wq, speed, k, *soil)
     o = {k: out[i] for k, i in _OUT.items()}
     loads = static_loads(stage.rover)
     named = {
@@ -392,10 +422,11 @@ def _stage_derivatives(stage: StageKey, rows: tuple[str, ...]) -> dict[str, ca.F
     # The exact Hessian: a Gauss-Newton profile term was tried and needed about twice the iterations.
     hess = ca.densify(ca.hessian(fk + ca.dot(lam, g), x)[0])
     return {
-        "value": ca.Function("stage_value", [x, target, wq, speed, coef, k], [fk, g]),
-        "jac": ca.Function("stage_jac", [x, target, wq, speed, k], [g, ca.densify(ca.jacobian(g, x))]),
-        "grad": ca.Function("stage_grad", [x, target, wq, speed, coef, k], [fk, ca.densify(ca.gradient(fk, x))]),
-        "hess": ca.Function("stage_hess", [x, target, wq, speed, coef, lam, k], [hess]),
+        "value": ca.Function("stage_value", [x, target, wq, speed, coef, k, *soil], [fk, g]),
+        "jac": ca.Function("stage_jac", [x, target, wq, speed, k, *soil], [g, ca.densify(ca.jacobian(g, x))]),
+        "grad": ca.Function("stage_grad", [x, target, wq, speed, coef, k, *soil],
+                            [fk, ca.densify(ca.gradient(fk, x))]),
+        "hess": ca.Function("stage_hess", [x, target, wq, speed, coef, lam, k, *soil], [hess]),
     }
 
 
@@ -409,25 +440,30 @@ def _terms(o: dict, V, dt, dxw, speed, n: int):
 
 @functools.lru_cache(maxsize=16)
 def objective_terms_function(stage: StageKey, n: int) -> ca.Function:
-    """(V [n_variables x n physical], target, w, dt, dxw, speed) -> (profile, smoothness, energy), any ops of ``stage``."""
+    """(V [n_variables x n physical], target, w, dt, dxw, speed[, soil]) -> (profile, smoothness, energy), any ops
+    of ``stage`` (``soil``: the values of its soil inputs, if it has any)."""
     ny = stage.ny
     V = ca.SX.sym("V", n_variables(stage), n)
     target, wq = ca.SX.sym("target", ny, n), ca.SX.sym("w", ny)
     dt, dxw, speed = ca.SX.sym("dt", max(n - 1, 1)), ca.SX.sym("dxw", n), ca.SX.sym("speed")
-    out, _z = nlp_stage(stage).map(n)(V, target, wq, speed)
+    soil = [ca.SX.sym("soil", len(stage.soil_inputs))] if stage.soil_inputs else []
+    out, _z = nlp_stage(stage).map(n)(V, target, wq, speed, *soil)
     o = {k: out[i, :] for k, i in _OUT.items()}
-    return ca.Function("objective_terms", [V, target, wq, dt, dxw, speed], list(_terms(o, V, dt, dxw, speed, n)))
+    return ca.Function("objective_terms", [V, target, wq, dt, dxw, speed, *soil],
+                       list(_terms(o, V, dt, dxw, speed, n)))
 
 
-def schedule_objective(problem: Problem, s_t, beta_t, s_d, *, exact: bool = False) -> dict:
+def schedule_objective(problem: Problem, s_t, beta_t, s_d, *, exact: bool = False,
+                       soil_inputs: tuple[str, ...] = ()) -> dict:
     """Objective of a schedule with every sinkage from its load (smooth NLP model or exact).
 
     Returns ``{"objective", "profile", "smoothness", "energy"}`` (docs/solver.md); the
     same expressions as the NLP's objective, so a grid search and the NLP compare fairly.
+    ``soil_inputs``: as :func:`planner.schedule.evaluation.evaluate`.
     """
-    ev = evaluate(problem, s_t, beta_t, s_d, exact=exact)
+    ev = evaluate(problem, s_t, beta_t, s_d, exact=exact, soil_inputs=soil_inputs)
     n = problem.n_stations
-    key = stage_key(problem, exact=exact, weighted_only=True)
+    key = stage_key(problem, exact=exact, weighted_only=True, soil_inputs=soil_inputs)
     lay = Layout(n, key.ny, key.free_pivot, problem.sinkage_mode)
     z = {v: ev[SINKAGE_OUTPUTS[v]] for v in lay.sinkages}
     if problem.sinkage_mode == "fixed":
@@ -436,12 +472,13 @@ def schedule_objective(problem: Problem, s_t, beta_t, s_d, *, exact: bool = Fals
     f = objective_terms_function(key, n)
     dt = np.diff(problem.t) if n > 1 else np.ones(1)
     tz, wq = nlp_target(problem)
-    terms = [float(v) for v in f(V, tz, wq, dt, station_weights(problem), problem.speed)]
+    soil = [soil_values(problem.soil, soil_inputs)] if soil_inputs else []
+    terms = [float(v) for v in f(V, tz, wq, dt, station_weights(problem), problem.speed, *soil)]
     w = problem.weights
     total = w.profile * terms[0] + w.smoothness * terms[1] + w.energy * terms[2]
     return {"objective": total, "profile": terms[0], "smoothness": terms[1], "energy": terms[2]}
 
 
 __all__ = ["Z_SCALE", "MIN_SINKAGE", "ROUGH_TOL", "ROUGH_OBJ_CHANGE", "VARIABLES", "Layout", "StructureKey",
-           "structure_key", "NLP", "build_nlp", "nlp_options", "ipopt_options", "station_function", "station_derivatives", "smoothness", "objective_terms_function",
+           "structure_key", "NLP", "build_nlp", "box_bounds", "rate_bounds", "derivatives", "nlp_options", "ipopt_options", "station_function", "station_derivatives", "smoothness", "objective_terms_function",
            "schedule_objective"]

@@ -27,6 +27,7 @@ the evaluation stage by Newton steps on each rocker's load transfer (:func:`free
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 from dataclasses import dataclass
 
@@ -83,6 +84,10 @@ class StageKey:
     slip_sinkage: bool
     load_model: str = "static"    # or "free-pivot" (planner.problem.Problem.load_model)
     trench_model: str = tr.DEFAULT_TRENCH_MODEL  # or "paper" (planner.problem.Problem.trench_model)
+    #: Soil fields that are an input of :func:`nlp_stage` (``soil``, in this order, SI) instead of the
+    #: constants of ``soil``: one build serves every soil differing only in them (the scenarios of a
+    #: robust schedule, a replan's estimates). ``soil`` keeps the other fields; () = none.
+    soil_inputs: tuple[str, ...] = ()
 
     @property
     def free_pivot(self) -> bool:
@@ -97,6 +102,32 @@ class StageKey:
     @property
     def ny(self) -> int:
         return len(self.y)
+
+
+def parametric_soil(soil: Soil, names: tuple[str, ...]) -> Soil:
+    """The soil of a StageKey whose :attr:`StageKey.soil_inputs` are ``names``: those fields set to 0.
+
+    They are symbols when the stage is built, so their values here only name the structure: every
+    soil that differs only in them gives the same key (one build). Not a valid soil to evaluate.
+    """
+    return soil.with_symbols(**{n: 0.0 for n in names}) if names else soil
+
+
+def soil_values(soil: Soil, names: tuple[str, ...]) -> list[float]:
+    """The values of the soil fields ``names`` (SI): the ``soil`` input of a stage with those soil inputs."""
+    return [float(getattr(soil, n)) for n in names]
+
+
+def symbolic_soil(key: StageKey) -> tuple[StageKey, ca.SX | None]:
+    """(key with the :attr:`StageKey.soil_inputs` fields of its soil symbols, the symbol vector), or (key, None).
+
+    The returned key is for building expressions only (its soil is unvalidated and unhashable).
+    """
+    if not key.soil_inputs:
+        return key, None
+    sym = ca.SX.sym("soil", len(key.soil_inputs))
+    soil = key.soil.with_symbols(**{f: sym[i] for i, f in enumerate(key.soil_inputs)})
+    return dataclasses.replace(key, soil=soil), sym
 
 
 def grid_weights(y, weight) -> np.ndarray:
@@ -261,18 +292,22 @@ def nlp_stage(key: StageKey) -> ca.Function:
     sinkages [m], :func:`n_variables`), ``target`` [ny] (z, m), ``w`` [ny] (see
     :func:`grid_weights`), ``speed`` [m/s].
     Outputs: :data:`STAGE_OUTPUTS` stacked in one column ``out``; ``z`` [ny] the profile.
-    A :data:`PARAMETRIC` key adds a fifth input, ``sharpness`` (> 0).
+    A :data:`PARAMETRIC` key adds a fifth input, ``sharpness`` (> 0); a key with
+    :attr:`StageKey.soil_inputs` one more, ``soil`` (their values, SI).
     """
     v = ca.SX.sym("v", n_variables(key))
     target, wq, speed = ca.SX.sym("target", key.ny), ca.SX.sym("w", key.ny), ca.SX.sym("speed")
     h0 = {"t": v[3], "df": v[4], "dr": v[5]}
     if key.free_pivot:
         h0["p"] = v[6]
-    parts = _station(key, v[0], v[1], v[2], h0)
-    out = _outputs(key, target, wq, speed, parts)
+    built, soil = symbolic_soil(key)
+    parts = _station(built, v[0], v[1], v[2], h0)
+    out = _outputs(built, target, wq, speed, parts)
     inputs, names = [v, target, wq, speed], ["v", "target", "w", "speed"]
     if key.sharpness == PARAMETRIC:
         inputs, names = inputs + [_SHARPNESS], names + ["sharpness"]
+    if soil is not None:
+        inputs, names = inputs + [soil], names + ["soil"]
     return ca.Function("nlp_stage", inputs, [ca.vertcat(*[out[k] for k in STAGE_OUTPUTS]), parts["z_grid"]],
                        names, ["out", "z"])
 
@@ -305,6 +340,7 @@ def rocker_balance_function(key: StageKey, front: str, rear: str) -> ca.Function
     zero at the equilibrium.
     """
     d, s_t, beta_t, s_d = (ca.SX.sym(n) for n in ("d", "s_t", "beta_t", "s_d"))
+    key, soil = symbolic_soil(key)
     pos = {r: roles(key)[r][0] for r in (front, rear)}
     n0 = rv.static_loads(key.rover)
     loads = {front: n0[pos[front]] + d, rear: n0[pos[rear]] - d}
@@ -312,10 +348,11 @@ def rocker_balance_function(key: StageKey, front: str, rear: str) -> ca.Function
     st, _fz = _wheel_states(key, h0, s_t, beta_t, s_d, only=(front, rear))
     states = {pos[r]: st[r] for r in (front, rear)}
     g = rv.free_pivot_loads(key.rover, states, {key.trenching: beta_t})[pos[front]] - loads[front]
-    return ca.Function("rocker_balance", [d, s_t, beta_t, s_d], [g, ca.jacobian(g, d)])
+    return ca.Function("rocker_balance", [d, s_t, beta_t, s_d] + ([soil] if soil is not None else []),
+                       [g, ca.jacobian(g, d)])
 
 
-def free_pivot_sinkages(key: StageKey, s_t, beta_t, s_d, iterations: int = NEWTON_STEPS) -> dict:
+def free_pivot_sinkages(key: StageKey, s_t, beta_t, s_d, iterations: int = NEWTON_STEPS, soil=None) -> dict:
     """Static sinkages per role of the free-pivot equilibrium (unrolled Newton on each rocker's transfer).
 
     The two rockers balance separately: for each, the load d moved onto its
@@ -324,18 +361,22 @@ def free_pivot_sinkages(key: StageKey, s_t, beta_t, s_d, iterations: int = NEWTO
     from the static loads (d = 0). d is kept where both wheels carry at least
     1 % of their static load: beyond, the wheel lifts off and the rocker tips,
     and the evaluation stage's residual |Fz - load| shows that no equilibrium exists.
+    ``soil``: the values of the key's :attr:`StageKey.soil_inputs` (symbols), if it has any.
     """
     n0 = rv.static_loads(key.rover)
     loads = {}
+    extra = [soil] if key.soil_inputs else []
     for front, rear in _rockers(key):
         f = rocker_balance_function(key, front, rear)
         nf, nr = n0[roles(key)[front][0]], n0[roles(key)[rear][0]]
         d = 0.0 * s_t
         for _ in range(iterations):
-            g, dg = f(d, s_t, beta_t, s_d)
+            g, dg = f(d, s_t, beta_t, s_d, *extra)
             d = key.ops.clip(d - g / dg, -0.99 * nf, 0.99 * nr, 1e-3)
         loads[front], loads[rear] = nf + d, nr - d
-    return _sinkages_from_loads(key, loads, s_t, beta_t, s_d)
+    built = key if soil is None else dataclasses.replace(
+        key, soil=key.soil.with_symbols(**{n: soil[i] for i, n in enumerate(key.soil_inputs)}))
+    return _sinkages_from_loads(built, loads, s_t, beta_t, s_d)
 
 
 @functools.lru_cache(maxsize=32)
@@ -344,6 +385,7 @@ def eval_stage(key: StageKey, fixed: bool) -> ca.Function:
 
     Inputs: ``uz`` = [s_t, beta_t, s_d, z_fixed] (the schedule u of one station, then z_fixed [m], used only when
     ``fixed``: the trenching wheel held at that sinkage), ``target``, ``w``, ``speed``.
+    A key with :attr:`StageKey.soil_inputs` takes their values as a fifth input, ``soil``.
     Outputs: ``out`` (:data:`STAGE_OUTPUTS`), ``z`` [ny], the achieved profile, and
     ``extra`` (:data:`EVAL_EXTRA`). Static loads: the rocker moment's load
     transfer onto the trenching wheel if the pivot were free (front wheel: +M/L,
@@ -354,8 +396,9 @@ def eval_stage(key: StageKey, fixed: bool) -> ca.Function:
     """
     uz = ca.SX.sym("uz", 4)
     target, wq, speed = ca.SX.sym("target", key.ny), ca.SX.sym("w", key.ny), ca.SX.sym("speed")
+    cached, (key, soil) = key, symbolic_soil(key)
     if key.free_pivot:
-        h0 = free_pivot_sinkages(key, uz[0], uz[1], uz[2])
+        h0 = free_pivot_sinkages(cached, uz[0], uz[1], uz[2], soil=soil)
     else:
         loads = _role_loads(key, None, uz[1])
         h0 = _sinkages_from_loads(key, loads, uz[0], uz[1], uz[2], only=("df", "dr") if fixed else None)
@@ -374,9 +417,11 @@ def eval_stage(key: StageKey, fixed: bool) -> ca.Function:
         z_free = wh.sinkage_from_load(key.soil, key.rover.wheel, shifted,
                                       wh.load_slip_ratio(uz[0], key.slip_sinkage), uz[1],
                                       ops=key.ops, model=key.model)
-    return ca.Function("eval_stage", [uz, target, wq, speed],
+    inputs, names = ([uz, target, wq, speed, soil], ["uz", "target", "w", "speed", "soil"]) if soil is not None else \
+        ([uz, target, wq, speed], ["uz", "target", "w", "speed"])
+    return ca.Function("eval_stage", inputs,
                        [ca.vertcat(*[out[k] for k in STAGE_OUTPUTS]), parts["z_grid"], ca.vertcat(shift, z_free)],
-                       ["uz", "target", "w", "speed"], ["out", "z", "extra"])
+                       names, ["out", "z", "extra"])
 
 
 def unpack(out: np.ndarray, names: tuple[str, ...] = STAGE_OUTPUTS) -> dict[str, np.ndarray]:
@@ -389,4 +434,4 @@ def unpack(out: np.ndarray, names: tuple[str, ...] = STAGE_OUTPUTS) -> dict[str,
 
 __all__ = ["PROFILE_SCALE", "STAGE_OUTPUTS", "EVAL_EXTRA", "NEWTON_STEPS", "StageKey", "n_variables",
            "roles", "free_pivot_sinkages", "rocker_balance_function", "grid_weights", "profile_cost_function", "profile_cost_matrix_function",
-           "nlp_stage", "eval_stage", "unpack", "PARAMETRIC"]
+           "nlp_stage", "eval_stage", "unpack", "PARAMETRIC", "symbolic_soil", "parametric_soil", "soil_values"]

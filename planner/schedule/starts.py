@@ -217,9 +217,12 @@ def anchor_start(problem: Problem, grid: np.ndarray, ev: dict, station_nlp: NLP,
     return choice, runs
 
 
-def initial_x(problem: Problem, layout: Layout, u: np.ndarray) -> np.ndarray:
-    """NLP start (scaled x) from a 3 x n schedule u: sinkages from the loads on the smooth model."""
-    ev = evaluate(problem, u[0], u[1], u[2], exact=False)
+def initial_x(problem: Problem, layout: Layout, u: np.ndarray, soil_inputs: tuple[str, ...] = ()) -> np.ndarray:
+    """NLP start (scaled x) from a 3 x n schedule u: sinkages from the loads on the smooth model.
+
+    ``soil_inputs``: as :func:`planner.schedule.evaluation.evaluate`.
+    """
+    ev = evaluate(problem, u[0], u[1], u[2], exact=False, soil_inputs=soil_inputs)
     r = problem.rover.wheel.radius
     z = {v: np.nan_to_num(ev[SINKAGE_OUTPUTS[v]], nan=0.3 * r) for v in layout.sinkages}
     if problem.sinkage_mode == "fixed":

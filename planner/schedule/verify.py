@@ -85,10 +85,15 @@ class VerificationReport:
                 f"models (tolerance {self.tolerance:g})")
 
 
-def verify(problem: Problem, s_t, beta_t, s_d, *, model: str | None = None) -> VerificationReport:
-    """Check the schedule against the problem's constraints on the exact models."""
+def verify(problem: Problem, s_t, beta_t, s_d, *, model: str | None = None,
+           soil_inputs: tuple[str, ...] = ()) -> VerificationReport:
+    """Check the schedule against the problem's constraints on the exact models.
+
+    ``soil_inputs``: evaluate with these soil fields as stage inputs (the same numbers to rounding;
+    one build serves every soil differing only in them: :func:`planner.schedule.evaluation.evaluate`).
+    """
     s_t, beta_t, s_d = (np.asarray(a, float) for a in (s_t, beta_t, s_d))
-    ev = evaluate(problem, s_t, beta_t, s_d, exact=True, model=model)
+    ev = evaluate(problem, s_t, beta_t, s_d, exact=True, model=model, soil_inputs=soil_inputs)
     c = problem.constraints
     n = problem.n_stations
     dt = np.diff(problem.t) if n > 1 else np.ones(0)

@@ -23,6 +23,7 @@ from planner.errors import SpecError
 from planner.problem import Problem, Target
 from planner.spec.fields import BadPreset, MissingKeys, Model, preset_name, show
 from planner.spec.options import ConstraintsSpec, ObjectiveSpec, SinkageSpec, SolverSpec
+from planner.spec.robust import RobustSpec, soils_list
 from planner.spec.rover import RoverSpec
 from planner.spec.soil import SoilSpec
 from planner.spec.target_kinds import TargetSpec, TrenchSpec
@@ -81,6 +82,7 @@ class Spec(BaseSpec):
     loads: Literal["static", "free-pivot"] = "static"
     trench_model: Literal["reference", "paper"] = DEFAULT_TRENCH_MODEL
     solver: SolverSpec = SolverSpec()
+    robust: Annotated[RobustSpec, BeforeValidator(soils_list)] | None = None
 
     def to_problem(self) -> Problem:
         """The typed :class:`Problem` (SI, radians). Raises :class:`SpecError` with the YAML path."""
@@ -119,6 +121,7 @@ class Spec(BaseSpec):
             trench_model=self.trench_model,
             solver=self.solver.build(),
             description=(self.description or self._comment).strip(),
+            robust=None if self.robust is None else self.robust.build(soil, Path(self._source).parent, self._source),
         )
 
     def _check_loads(self, rover: Rover) -> None:
