@@ -39,10 +39,11 @@ DRIVING_SLIP_ATOL = 1e-3
 
 
 def _solve(path: Path) -> dict:
-    from planner.schedule import solve
+    from planner import robust, schedule
     from planner.spec import load_problem
 
-    r = solve(load_problem(path))
+    problem = load_problem(path)
+    r = (schedule.solve if problem.robust is None else robust.solve)(problem)  # a robust: spec on all its soils
     return {"status": r.status, "objective": r.solver.objective, "exact_objective": r.solver.exact_objective,
             "grid_exact_objective": r.solver.grid_exact_objective,
             "s_t": [s.s_t for s in r.stations], "beta_t_deg": [s.beta_t_deg for s in r.stations],

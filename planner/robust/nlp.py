@@ -31,10 +31,9 @@ import numpy as np
 
 from dynamics.params import Soil
 from planner.problem import Problem
-from planner.schedule.evaluation import nlp_target, station_weights
-from planner.schedule.nlp import (ENERGY_TIE_BREAK, NLP, Z_SCALE, Layout, box_bounds, derivatives, nlp_options,
+from planner.schedule.nlp import (NLP, Z_SCALE, Layout, box_bounds, derivative_functions, derivatives, nlp_options,
                                   rate_bounds, smoothness, structure_key)
-from planner.schedule.stage import StageKey, parametric_soil
+from planner.schedule.stage import StageKey, parametric_soil, soil_values
 
 #: Soil fields that are numbers (a scenario may change them); the others are model switches and names.
 NUMERIC_SOIL_FIELDS = tuple(f.name for f in dataclasses.fields(Soil) if f.type in ("float", float))
@@ -252,27 +251,14 @@ class RobustNLP(NLP):
         hc = np.broadcast_to(gv[:, :, None], (len(order), nv, nv)).ravel()
         sp_h, A_h = _scatter(lay.nx, lay.nx, hr, hc)
         hess = ca.MX(sp_h, ca.mtimes(A_h, hess_cat)) + lam_f * ca.hessian(smooth, x)[0]
-        fns = {
-            "grad_f": ca.Function("grad_f", [x, p], [f, grad_f], ["x", "p"], ["f", "grad_f_x"]),
-            "jac_g": ca.Function("jac_g", [x, p], [g, jac], ["x", "p"], ["g", "jac_g_x"]),
-            "hess_lag": ca.Function("hess_lag", [x, p, lam_f, lam_g], [ca.triu(hess)],
-                                    ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"]),
-        }
+        fns = derivative_functions(x, p, (f, grad_f), (g, jac), (lam_f, lam_g, hess))
         self._instances({"x": x, "p": p, "f": f, "g": g}, fns, options)
 
     # -- numbers of one problem ---------------------------------------------
-    def params(self, problem: Problem, sharpness: float | None = None, tie_break: bool = False) -> np.ndarray:
+    def params(self, problem: Problem, sharpness: float | None = None, tie_break: bool = False, **extra) -> np.ndarray:
         """The parameter vector of ``problem`` (its scenarios' soils included), at ``sharpness``."""
-        n = problem.n_stations
-        tz, wq = nlp_target(problem)
-        w = problem.weights
-        energy = w.energy if w.energy > 0 or not tie_break else ENERGY_TIE_BREAK
-        soil = np.array([[float(getattr(sc.soil, f)) for f in self.key.soil_inputs]
-                         for sc in problem.robust.scenarios]).T
-        return self.layout.pack(target=tz, w=wq, dt=np.diff(problem.t) if n > 1 else np.ones(1),
-                                dxw=station_weights(problem), speed=problem.speed,
-                                weights=[w.profile, w.smoothness, energy],
-                                sharpness=problem.solver.sharpness if sharpness is None else sharpness, soil=soil)
+        soil = np.array([soil_values(sc.soil, self.key.soil_inputs) for sc in problem.robust.scenarios]).T
+        return super().params(problem, sharpness, tie_break, soil=soil)
 
     def bounds(self, problem: Problem, backoff: dict[str, np.ndarray]):
         """(lbx, ubx, lbg, ubg); ``backoff`` per group: an array over stations, or scenarios x stations."""

@@ -203,16 +203,16 @@ class NLP:
         lam_f, lam_g = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", g.numel())
         hess_k = d["hess"].map(n)(X, target, wq, speed, lam_f * coef, ca.reshape(lam_g[:R * n], R, n), k)
         hess = ca.MX(_block_diag(nv, nv, n), ca.vec(hess_k)) + lam_f * ca.hessian(smooth, x)[0]
-        fns = {
-            "grad_f": ca.Function("grad_f", [x, p], [f_d, grad_f], ["x", "p"], ["f", "grad_f_x"]),
-            "jac_g": ca.Function("jac_g", [x, p], [g_d, jac], ["x", "p"], ["g", "jac_g_x"]),
-            "hess_lag": ca.Function("hess_lag", [x, p, lam_f, lam_g], [ca.triu(hess)],
-                                    ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"]),
-        }
+        fns = derivative_functions(x, p, (f_d, grad_f), (g_d, jac), (lam_f, lam_g, hess))
         self._instances({"x": x, "p": p, "f": f, "g": g}, fns, options)
 
     def _instances(self, nlp: dict, fns: dict, options: tuple) -> None:
-        """The IPOPT instances of the NLP ``nlp`` with the derivative Functions ``fns``: cold, warm, level, rough."""
+        """The IPOPT instances of the NLP ``nlp`` with the derivative Functions ``fns``: cold, warm, level, rough.
+
+        Both are kept (``graph``, ``functions``): the assembled derivatives can be checked against
+        casadi's own of the graph.
+        """
+        self.graph, self.functions = nlp, fns
         base = {"expand": False, "print_time": False, "record_time": True, **ipopt_options(options)}
         base.update(fns)
         self.cold = ca.nlpsol("schedule", "ipopt", nlp, base)
@@ -227,10 +227,11 @@ class NLP:
         self.rough = ca.nlpsol("schedule_rough", "ipopt", nlp, rough)
 
     # -- numbers of one problem ---------------------------------------------
-    def params(self, problem: Problem, sharpness: float | None = None, tie_break: bool = False) -> np.ndarray:
+    def params(self, problem: Problem, sharpness: float | None = None, tie_break: bool = False, **extra) -> np.ndarray:
         """The parameter vector of ``problem``, at ``sharpness`` (default ``problem.solver.sharpness``).
 
-        ``tie_break``: price energy at ENERGY_TIE_BREAK if the spec does not price it.
+        ``tie_break``: price energy at ENERGY_TIE_BREAK if the spec does not price it; ``extra``:
+        values of further parameters of the layout.
         """
         n = problem.n_stations
         tz, wq = nlp_target(problem)
@@ -239,7 +240,7 @@ class NLP:
         return self.layout.pack(target=tz, w=wq, dt=np.diff(problem.t) if n > 1 else np.ones(1),
                                 dxw=station_weights(problem), speed=problem.speed,
                                 weights=[w.profile, w.smoothness, energy],
-                                sharpness=problem.solver.sharpness if sharpness is None else sharpness)
+                                sharpness=problem.solver.sharpness if sharpness is None else sharpness, **extra)
 
     def bounds(self, problem: Problem, backoff: dict[str, np.ndarray]):
         """(lbx, ubx, lbg, ubg); ``backoff`` tightens traction, lateral, torque, sinkage per station."""
@@ -281,6 +282,17 @@ class NLP:
     def warm_start(self, run: dict) -> WarmStart:
         """The primal-dual point of a run, for a later warm start of this structure."""
         return WarmStart(list(run["x"]), list(run["lam_x"]), list(run["lam_g"]), self.key.tag)
+
+
+def derivative_functions(x, p, grad, jac, hess) -> dict[str, ca.Function]:
+    """nlpsol's ``grad_f``, ``jac_g`` and ``hess_lag`` from (f, grad f), (g, jac g), (lam_f, lam_g, Lagrangian Hessian)."""
+    lam_f, lam_g, h = hess
+    return {
+        "grad_f": ca.Function("grad_f", [x, p], list(grad), ["x", "p"], ["f", "grad_f_x"]),
+        "jac_g": ca.Function("jac_g", [x, p], list(jac), ["x", "p"], ["g", "jac_g_x"]),
+        "hess_lag": ca.Function("hess_lag", [x, p, lam_f, lam_g], [ca.triu(h)],
+                                ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"]),
+    }
 
 
 def _last_step_unregularised(stats: dict) -> bool:
@@ -480,5 +492,5 @@ def schedule_objective(problem: Problem, s_t, beta_t, s_d, *, exact: bool = Fals
 
 
 __all__ = ["Z_SCALE", "MIN_SINKAGE", "ROUGH_TOL", "ROUGH_OBJ_CHANGE", "VARIABLES", "Layout", "StructureKey",
-           "structure_key", "NLP", "build_nlp", "box_bounds", "rate_bounds", "derivatives", "nlp_options", "ipopt_options", "station_function", "station_derivatives", "smoothness", "objective_terms_function",
+           "structure_key", "NLP", "build_nlp", "box_bounds", "rate_bounds", "derivatives", "derivative_functions", "nlp_options", "ipopt_options", "station_function", "station_derivatives", "smoothness", "objective_terms_function",
            "schedule_objective"]
