@@ -33,7 +33,7 @@ import math
 import statistics
 import sys
 import time
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -43,7 +43,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # this checkout's 
 from dynamics import presets  # noqa: E402
 from dynamics.terrain import HeightMap  # noqa: E402
 from planner.io import atomic_write_json  # noqa: E402
-from planner.routes import KeepOut, Site, plan_route  # noqa: E402
+from planner.routes import KeepOut, RouteOptions, Site, plan_route  # noqa: E402
 
 ROVER = presets.rover("k10-mini")
 SOIL = presets.soil("toyoura")
@@ -68,13 +68,13 @@ class Table:
         return "\n".join(lines + ([""] + [self.notes] if self.notes else []))
 
 
-def measure(scene: dict, seeds: int, **kw) -> dict:
+def measure(scene: dict, seeds: int, options: RouteOptions) -> dict:
     """Median wall / CPU time [s] and route length [m] over seeds 0..seeds-1 (lengths of successes only)."""
     wall, cpu, length, ok, ompl, short = [], [], [], 0, [], []
     for seed in range(seeds):
         t0, c0 = time.perf_counter(), time.process_time()
-        plan = plan_route(scene["site"], scene["keepout"], ROVER, SOIL, scene["start"], scene["goal"],
-                          seed=seed, **{**scene.get("options", {}), **kw})
+        plan = plan_route(scene["site"], scene["keepout"], ROVER, SOIL, scene["start"], scene["goal"], options,
+                          seed=seed)
         wall.append(time.perf_counter() - t0)
         cpu.append(time.process_time() - c0)
         ompl.append(plan.stats.get("ompl_time", math.nan))
@@ -118,7 +118,7 @@ def _sweep(title: str, label: str, unit_label: str, values, scene_of, args) -> T
                           f"CPU / CPU({unit_label})"])
     base = None
     for v in values:
-        m = measure(scene_of(v), args.seeds, **args.options)
+        m = measure(scene_of(v), args.seeds, args.options)
         base = base or m["cpu"]
         table.rows.append([v, m["solved"], m["wall"], m["cpu"], m["ompl"], m["shortcut"], m["length"],
                            m["cpu"] / base])
@@ -143,7 +143,7 @@ def bench_planners(args) -> Table:
     for name, scene in scenes.items():
         base = None
         for planner in ("RRT", "EST", "KPIECE1"):
-            m = measure(scene, args.seeds, planner=planner, **args.options)
+            m = measure(scene, args.seeds, replace(args.options, planner=planner))
             base = base or m
             table.rows.append([name, planner, m["solved"], m["cpu"], m["length"], m["cpu"] / base["cpu"],
                                m["length"] / base["length"]])
@@ -218,15 +218,17 @@ def main(argv=None) -> int:
     if args.seeds < 1:
         print(f"--seeds = {args.seeds} is out of range: allowed [1, inf)", file=sys.stderr)
         return 2
-    args.options = dict(runs=args.runs, time_limit=600.0, max_checks=args.max_checks, resolution=0.01)
-    plan_route(**{**open_scene(0.5), "rover": ROVER, "soil": SOIL, **args.options})  # warm-up: tables, imports
+    # the goal region 5 cm and 10 deg, a reverse metre as a forward one
+    args.options = RouteOptions(runs=args.runs, time_limit=600.0, max_checks=args.max_checks, resolution=0.01,
+                                goal_tolerance=0.05, reverse_cost=1.0)
+    plan_route(**{**open_scene(0.5), "rover": ROVER, "soil": SOIL, "options": args.options})  # warm-up: tables, imports
     tables = []
     for s in names:
         tables.append(SECTIONS[s](args))
         print(tables[-1].markdown(), "\n", flush=True)
     if args.out:
         atomic_write_json(args.out, {"sections": [asdict(t) for t in tables], "seeds": args.seeds,
-                                     "options": args.options})
+                                     "options": asdict(args.options)})
     return 0
 
 

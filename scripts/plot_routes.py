@@ -20,7 +20,7 @@ import numpy as np
 from dynamics import presets
 from dynamics.terrain import HeightMap
 from planner.io import atomic_savefig
-from planner.routes import KeepOut, Site, plan_route
+from planner.routes import KeepOut, RouteOptions, Site, plan_route
 from planner.routes.plot import plot_top_view
 
 
@@ -45,8 +45,9 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     site, keepout, start, goal = example()
     rover, soil = presets.rover("k10-mini"), presets.soil("toyoura")
-    plan = plan_route(site, keepout, rover, soil, start, goal, runs=3, seed=0, time_limit=120.0,
-                      max_checks=150000, resolution=0.01)
+    options = RouteOptions(runs=3, time_limit=120.0, max_checks=150000, resolution=0.01, goal_tolerance=0.05,
+                           reverse_cost=1.0)
+    plan = plan_route(site, keepout, rover, soil, start, goal, options, seed=0)
     print(plan.message, f"energy {plan.energy:.1f} J" if plan.ok else "")
     if not plan.ok:
         return 1

@@ -8,6 +8,7 @@ bilinear surface through casadi, plain distances).
 
 import math
 import pickle
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -16,7 +17,7 @@ from matplotlib.path import Path
 from dynamics import presets
 from dynamics.rover import WHEEL_POSITIONS, wheel_x, wheel_y
 from dynamics.terrain import HeightMap, evaluate_height
-from planner.routes import KeepOut, RoutePlan, Site, plan_route
+from planner.routes import KeepOut, RouteOptions, RoutePlan, Site, plan_route
 from planner.routes.propagate import TerrainRover
 from planner.routes.traction import traction_table
 
@@ -25,8 +26,9 @@ from helpers import footprint_points
 ROVER = presets.rover("k10-mini")
 SOIL = presets.soil("toyoura")  # traction on level ground up to ~9 deg with this wheel model
 # a check budget, not a time limit, ends each search: results do not depend on the machine's load
-FAST = dict(runs=1, time_limit=120.0, max_checks=60000, resolution=0.01, max_control_steps=40,
-            shortcut_iterations=100)
+#: A quick search for the tests' small sites (the goal region 5 cm and 10 deg; a reverse metre as a forward one).
+FAST = RouteOptions(runs=1, time_limit=120.0, max_checks=60000, resolution=0.01, max_control_steps=40,
+                    shortcut_iterations=100, goal_tolerance=0.05, reverse_cost=1.0)
 
 
 def dense(path: np.ndarray) -> np.ndarray:
@@ -67,7 +69,7 @@ def test_route_around_a_circle_and_a_polygon():
     site = Site((0.0, 2.0), (0.0, 1.2), circles=[(0.75, 0.6, 0.1)],
                 polygons=[[(1.2, 0.45), (1.3, 0.5), (1.3, 0.75), (1.2, 0.7)]])
     start, goal = (0.3, 0.6, 0.0), (1.7, 0.6, 0.0)
-    plan = plan_route(site, KeepOut.flat(site.x_range, site.y_range, 0.01), ROVER, SOIL, start, goal, **FAST)
+    plan = plan_route(site, KeepOut.flat(site.x_range, site.y_range, 0.01), ROVER, SOIL, start, goal, FAST)
     assert_clear_of_obstacles(plan, site)
     # it had to go around: the straight line hits both, so the route is longer than the gap
     assert plan.length > 1.4 + 0.05
@@ -88,7 +90,7 @@ def test_route_around_a_circle_and_a_polygon():
 def test_controls_reproduce_the_path():
     site = Site((0.0, 2.0), (0.0, 1.4), circles=[(1.0, 0.7, 0.1)])
     plan = plan_route(site, KeepOut.flat(site.x_range, site.y_range, 0.01), ROVER, SOIL,
-                      (0.4, 0.7, 0.0), (1.6, 0.7, 0.0), **FAST)
+                      (0.4, 0.7, 0.0), (1.6, 0.7, 0.0), FAST)
     assert plan.ok, plan.message
     terrain = TerrainRover(ROVER, KeepOut.flat(site.x_range, site.y_range, 0.01).height_map,
                            traction_table(SOIL, ROVER), 0.01)
@@ -101,7 +103,7 @@ def test_controls_reproduce_the_path():
 def test_forward_only_route_has_no_reversing():
     site = Site((0.0, 2.0), (0.0, 2.0), circles=[(1.0, 1.0, 0.1)])
     plan = plan_route(site, KeepOut.flat(site.x_range, site.y_range, 0.01), ROVER, SOIL,
-                      (0.4, 1.0, 0.0), (1.6, 1.0, 0.0), reverse=False, **FAST)
+                      (0.4, 1.0, 0.0), (1.6, 1.0, 0.0), replace(FAST, reverse=False))
     assert_clear_of_obstacles(plan, site)
     assert np.all(plan.controls[:, 0] > 0)
     fwd = np.cos(plan.path[:-1, 2]) * np.diff(plan.path[:, 0]) + np.sin(plan.path[:-1, 2]) * np.diff(plan.path[:, 1])
@@ -123,7 +125,7 @@ def test_no_wheel_enters_the_trench_or_the_cable_corridor():
     site, hm, z0, cable = trench_site()
     keepout = KeepOut(hm, z0, trench_depth=0.005, pile_height=0.005, cable_route=cable, cable_half_width=0.05)
     # across the trench: straight would put wheels into it
-    plan = plan_route(site, keepout, ROVER, SOIL, (1.0, 0.35, math.pi / 2), (1.0, 1.05, math.pi / 2), **FAST)
+    plan = plan_route(site, keepout, ROVER, SOIL, (1.0, 0.35, math.pi / 2), (1.0, 1.05, math.pi / 2), FAST)
     assert plan.ok, plan.message
     for pose in dense(plan.path):
         for p in WHEEL_POSITIONS:
@@ -143,10 +145,10 @@ def test_trenching_wheel_is_allowed_in_the_trench():
     # undisturbed ground: the centre is half a wheelbase back and half a track to the left
     start = (0.72 - 0.5 * ROVER.wheelbase, 0.7 + 0.5 * ROVER.track, 0.0)
     goal = (0.45, 0.35, -math.pi / 2)
-    refused = plan_route(site, keepout, ROVER, SOIL, start, goal, **FAST)
+    refused = plan_route(site, keepout, ROVER, SOIL, start, goal, FAST)
     assert refused.status == "infeasible"
     assert "start" in refused.message and "front-right enters the open trench" in refused.message
-    plan = plan_route(site, keepout, ROVER, SOIL, start, goal, trenching_wheel="front-right", **FAST)
+    plan = plan_route(site, keepout, ROVER, SOIL, start, goal, FAST, trenching_wheel="front-right")
     assert plan.ok, plan.message
     # the other three wheels stay out of it all along
     for pose in dense(plan.path):
@@ -160,8 +162,8 @@ def test_same_seed_same_route():
     site = Site((0.0, 2.0), (0.0, 1.4), circles=[(1.0, 0.7, 0.1)])
     keepout = KeepOut.flat(site.x_range, site.y_range, 0.01)
     args = (site, keepout, ROVER, SOIL, (0.4, 0.7, 0.0), (1.6, 0.7, 0.0))
-    a = plan_route(*args, seed=3, **{**FAST, "runs": 2})
-    b = plan_route(*args, seed=3, **{**FAST, "runs": 2})
+    a = plan_route(*args, replace(FAST, runs=2), seed=3)
+    b = plan_route(*args, replace(FAST, runs=2), seed=3)
     assert a.ok and b.ok
     assert np.array_equal(a.path, b.path) and np.array_equal(a.controls, b.controls)
     assert np.array_equal(a.durations, b.durations)
@@ -170,7 +172,7 @@ def test_same_seed_same_route():
 def test_goal_inside_an_obstacle_is_infeasible_with_the_reason():
     site = Site((0.0, 1.4), (0.0, 0.9), circles=[(1.1, 0.45, 0.1)])
     plan = plan_route(site, KeepOut.flat(site.x_range, site.y_range, 0.01), ROVER, SOIL,
-                      (0.3, 0.6, 0.0), (1.1, 0.6, 0.0), **FAST)
+                      (0.3, 0.6, 0.0), (1.1, 0.6, 0.0), FAST)
     assert plan.status == "infeasible" and plan.energy is None and plan.path.shape == (0, 3)
     assert plan.message.startswith("goal") and "hits obstacle circle 0" in plan.message
 
@@ -179,7 +181,7 @@ def test_walled_off_goal_is_infeasible_with_the_reason():
     wall = [(0.7, -0.1), (0.8, -0.1), (0.8, 1.0), (0.7, 1.0)]
     site = Site((0.0, 1.4), (0.0, 0.9), polygons=[wall])
     plan = plan_route(site, KeepOut.flat(site.x_range, site.y_range, 0.01), ROVER, SOIL,
-                      (0.3, 0.6, 0.0), (1.1, 0.6, 0.0), **{**FAST, "max_checks": 5000})
+                      (0.3, 0.6, 0.0), (1.1, 0.6, 0.0), replace(FAST, max_checks=5000))
     assert plan.status == "infeasible"
     assert "no route found by RRT" in plan.message and "start and goal valid" in plan.message
 
@@ -200,7 +202,7 @@ def test_too_steep_slope_is_avoided():
     limit = max(th for th, m in zip(traction_table(SOIL, ROVER).slope, traction_table(SOIL, ROVER).margin)
                 if m >= 0)
     keepout = KeepOut(hm)
-    plan = plan_route(site, keepout, ROVER, SOIL, (0.3, 0.3, 0.0), (1.7, 0.3, 0.0), **FAST)
+    plan = plan_route(site, keepout, ROVER, SOIL, (0.3, 0.3, 0.0), (1.7, 0.3, 0.0), FAST)
     assert plan.ok, plan.message
     L = ROVER.wheelbase
     for x, y, yaw in dense(plan.path):
@@ -219,11 +221,11 @@ def test_too_steep_everywhere_is_reported():
     hm0 = HeightMap.flat((0.0, 1.6), (0.0, 1.2), 0.02)
     X, _ = np.meshgrid(hm0.x_nodes, hm0.y_nodes, indexing="ij")
     hm = HeightMap(0.0, 0.0, 0.02, X * math.tan(math.radians(15.0)))
-    plan = plan_route(site, KeepOut(hm), ROVER, SOIL, (0.4, 0.6, 0.0), (1.2, 0.6, 0.0), **FAST)
+    plan = plan_route(site, KeepOut(hm), ROVER, SOIL, (0.4, 0.6, 0.0), (1.2, 0.6, 0.0), FAST)
     assert plan.status == "infeasible" and "traction margin lost" in plan.message
     # the seed paper's Table I sand: no net traction on level ground for these wheels
     flat = plan_route(site, KeepOut.flat(site.x_range, site.y_range, 0.02), ROVER, presets.soil("icra2019"),
-                      (0.4, 0.6, 0.0), (1.2, 0.6, 0.0), **FAST)
+                      (0.4, 0.6, 0.0), (1.2, 0.6, 0.0), FAST)
     assert flat.status == "infeasible" and "start" in flat.message and "traction margin lost" in flat.message
 
 
@@ -244,7 +246,7 @@ def test_bad_input_names_the_field():
     site = Site((0.0, 1.0), (0.0, 1.0))
     ko = KeepOut.flat((0.0, 1.0), (0.0, 1.0), 0.02)
     with pytest.raises(ValueError, match="planner = 'PRM'"):
-        plan_route(site, ko, ROVER, SOIL, (0.5, 0.5, 0), (0.6, 0.5, 0), planner="PRM")
+        plan_route(site, ko, ROVER, SOIL, (0.5, 0.5, 0), (0.6, 0.5, 0), RouteOptions(planner="PRM"))
     with pytest.raises(ValueError, match="trenching_wheel"):
         plan_route(site, ko, ROVER, SOIL, (0.5, 0.5, 0), (0.6, 0.5, 0), trenching_wheel="middle")
     with pytest.raises(ValueError, match="site.x_range"):
@@ -259,7 +261,7 @@ def test_top_view_draws_the_obstacles_and_the_route():
 
     site = Site((0.0, 2.0), (0.0, 1.4), circles=[(1.0, 0.7, 0.1)], polygons=[[(1.5, 1.0), (1.7, 1.0), (1.6, 1.2)]])
     keepout = KeepOut.flat(site.x_range, site.y_range, 0.02)
-    plan = plan_route(site, keepout, ROVER, SOIL, (0.4, 0.7, 0.0), (1.6, 0.7, 0.0), **FAST)
+    plan = plan_route(site, keepout, ROVER, SOIL, (0.4, 0.7, 0.0), (1.6, 0.7, 0.0), FAST)
     fig = plot_top_view(site, keepout, ROVER, {"route": plan})
     ax = fig.axes[0]
     circles = [p for p in ax.patches if isinstance(p, CirclePatch)]
@@ -279,14 +281,14 @@ def test_a_price_on_reversing_gives_routes_that_back_up_less():
     # a goal 0.6 m behind the rover, same heading: backing straight up is the shortest route
     site = Site((0.0, 2.0), (0.0, 2.0))
     keep = KeepOut.flat(site.x_range, site.y_range, 0.01)
-    plans = {c: plan_route(site, keep, ROVER, SOIL, (1.3, 1.0, 0.0), (0.7, 1.0, 0.0), reverse_cost=c,
-                           **{**FAST, "runs": 2}) for c in (1.0, 10.0)}
+    plans = {c: plan_route(site, keep, ROVER, SOIL, (1.3, 1.0, 0.0), (0.7, 1.0, 0.0),
+                           replace(FAST, runs=2, reverse_cost=c)) for c in (1.0, 10.0)}
     assert all(p.ok for p in plans.values()), [p.message for p in plans.values()]
     assert reverse_length(plans[1.0]) > 0.5  # straight back
     assert reverse_length(plans[10.0]) < 0.5 * reverse_length(plans[1.0])
     assert plans[10.0].length > plans[1.0].length  # it pays in distance for driving forwards
     with pytest.raises(ValueError, match="reverse_cost"):
-        plan_route(site, keep, ROVER, SOIL, (1.3, 1.0, 0.0), (0.7, 1.0, 0.0), reverse_cost=0.5, **FAST)
+        plan_route(site, keep, ROVER, SOIL, (1.3, 1.0, 0.0), (0.7, 1.0, 0.0), replace(FAST, reverse_cost=0.5))
 
 
 def test_route_cost_weighs_reverse_pieces_only():
@@ -322,3 +324,28 @@ def test_a_node_outside_seen_nodes_never_stops_a_wheel_on_the_path_and_exempt_no
     assert grid.wheel_code(*dense[200, :2], *cs[200])
     grid = KeepOut(HeightMap(hm.x0, hm.y0, hm.spacing, z), np.zeros(hm.z.shape), exempt=seen).prepare(wheel)
     assert not any(grid.wheel_code(x, y, c, s_) for (x, y, _), (c, s_) in zip(dense, cs))
+
+
+def test_route_options_are_defined_once_and_a_task_builds_them_whole(tmp_path):
+    """plan_route takes the search options as one object, and a task's routes: section defaults to its defaults."""
+    import inspect
+    import math
+    import pathlib
+
+    import yaml
+
+    from planner.tasks import load_task
+    from planner.tasks.spec import RoutesSpec
+
+    assert list(inspect.signature(plan_route).parameters) == ["site", "keepout", "rover", "soil", "start", "goal",
+                                                             "options", "trenching_wheel", "seed"]
+    spec = yaml.safe_load((pathlib.Path(__file__).resolve().parents[1] / "problems" / "ramp.yaml").read_text())
+    spec.pop("routes", None)
+    p = tmp_path / "ramp.yaml"
+    p.write_text(yaml.safe_dump(spec))
+    assert load_task(p).routes.search == RouteOptions()
+    d, o = RoutesSpec(), RouteOptions()
+    assert (d.planner, d.runs, d.time_limit, d.max_checks, d.max_speed, d.max_curvature, d.goal_tolerance,
+            d.traction_margin, d.reverse_cost) == (o.planner, o.runs, o.time_limit, o.max_checks, o.max_speed,
+                                                   o.max_curvature, o.goal_tolerance, o.traction_margin, o.reverse_cost)
+    assert math.radians(d.goal_tolerance_deg) == pytest.approx(o.goal_tolerance_yaw, rel=1e-15)

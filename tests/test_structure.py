@@ -127,3 +127,13 @@ def test_no_module_getattr_hides_an_import():
             if isinstance(node, ast.FunctionDef) and node.name == "__getattr__":
                 found.append(name)
     assert found == []
+
+
+#: Longest a planner module may be [lines]: a module longer than this holds more than one job.
+MAX_MODULE_LINES = 500
+
+
+def test_no_planner_module_is_over_500_lines():
+    long = {name: n for name, path in _modules().items() if name.startswith("planner")
+            and (n := len(path.read_text().splitlines())) > MAX_MODULE_LINES}
+    assert long == {}

@@ -444,7 +444,7 @@ def test_a_lead_over_an_earlier_trench_takes_the_other_direction(tmp_path):
 
 
 def test_leads_blocked_both_ways_by_a_trench_and_a_cable_corridor_fail_naming_the_pass(tmp_path):
-    from planner.tasks.work import TaskFailed
+    from planner.tasks.records import TaskFailed
 
     run = lead_run(tmp_path, trenches=[(-0.40, -0.20, 0.25, 0.35)], cable=[[0.6, -0.3], [1.0, -0.3]])
     with pytest.raises(TaskFailed) as err:
@@ -459,7 +459,7 @@ def test_leads_blocked_both_ways_by_a_trench_and_a_cable_corridor_fail_naming_th
 
 
 def test_a_backfill_pass_whose_wheels_would_cross_the_laid_cable_is_not_driven_and_names_the_wheel(tmp_path):
-    from planner.tasks.work import OVER_LAID_CABLE, TaskFailed
+    from planner.tasks.records import OVER_LAID_CABLE, TaskFailed
 
     # a cable laid across the line at x = 0.2 m: the rear wheels run over it whichever way the pass is driven
     run = lead_run(tmp_path, cable=[[0.2, -0.5], [0.2, 0.5]])
@@ -587,7 +587,7 @@ def test_a_pass_whose_wheels_would_enter_another_line_trench_fails_naming_the_wh
     import copy
 
     from dynamics.multipass import centre_poses_for
-    from planner.tasks.work import TaskFailed
+    from planner.tasks.records import TaskFailed
 
     run = copy.deepcopy(after_line_a)
     z_a = np.array(run.height_map.z)
@@ -705,7 +705,7 @@ def test_quick_transit_searches_too_small_to_conclude_are_searched_again_with_th
     searched with the full budget in the nearest-first order, which gives the plan of full searches only."""
     from dynamics.multipass import centre_poses_for
     from planner.routes import Footprint
-    from planner.tasks import work
+    from planner.tasks import working  # where working_pass looks QUICK_CHECKS up
     from planner.tasks.work import TaskRun
 
     last = centre_poses_for(ROVER, "rear-right", LEAD_LINE[::-1])[-1]
@@ -716,14 +716,14 @@ def test_quick_transit_searches_too_small_to_conclude_are_searched_again_with_th
                                 start={"x": 0.95, "y": 0.0, "heading_deg": 180}))
     runs = {}
     for share in (1.0, 1e-5):  # 1: no quick search (its budget is the full one); 1e-5: 3 checks
-        monkeypatch.setattr(work, "QUICK_CHECKS", share)
+        monkeypatch.setattr(working, "QUICK_CHECKS", share)
         run = TaskRun(spec)
         runs[share] = (lead_dig(run), run)
     (full, run_full), (rec, run) = runs[1.0], runs[1e-5]
     tried = rec.timing["transit_attempts"]
     assert [(a["direction"], a["outcome"]) for a in tried] == [
         ("reverse", "deferred"), ("forward", "deferred"), ("reverse", "lead-out blocked"), ("forward", "driven")]
-    assert [a["max_checks"] for a in tried] == [3, 3, spec.routes.max_checks, spec.routes.max_checks]
+    assert [a["max_checks"] for a in tried] == [3, 3, spec.routes.search.max_checks, spec.routes.search.max_checks]
     assert [(a["direction"], a["outcome"]) for a in full.timing["transit_attempts"]] == [
         ("reverse", "lead-out blocked"), ("forward", "driven")]
     assert [r_.kind for r_ in run.records] == [r_.kind for r_ in run_full.records] == ["transit", "dig"]

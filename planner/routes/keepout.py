@@ -23,7 +23,7 @@ rejected that far from a trench edge, never accepted inside one.
 
 ``exempt`` (a node mask) takes nodes out of the trench and pile masks before the
 dilation: the working passes' stations and leads are checked with the pass's
-own tracks exempt (:meth:`planner.tasks.work.TaskRun.own_nodes`); the cable
+own tracks exempt (:meth:`planner.tasks.own_work.OwnWork.own_nodes`); the cable
 corridor is never exempt (the stations of the cable's own passes are checked
 without it).
 """

@@ -11,7 +11,7 @@ from the wheel model on the local slope), the validity checker
 (:meth:`RouteChecker.padded`: every check widened by half a step's motion) so
 that the route, re-verified with the plain checker at other points spaced
 ``resolution`` apart, passes. The goal is an SE(2) region (position within
-``goal_tolerance[0]`` m and heading within ``goal_tolerance[1]`` rad of the
+``options.goal_tolerance`` m and heading within ``options.goal_tolerance_yaw`` rad of the
 goal pose; a ``GoalSampleableRegion`` whose samples are the goal pose, for goal
 biasing); a state within ``connect_radius`` of the goal from which a valid
 Dubins curve (Reeds-Shepp with ``reverse``) reaches the goal pose also ends
@@ -44,6 +44,7 @@ from dynamics.params import Rover, Soil
 from dynamics.rover import WHEEL_POSITIONS
 
 from .keepout import KeepOut
+from .options import RouteOptions
 from .propagate import TerrainRover, wrap_angle
 from .result import RoutePlan
 from .shorten import Connector, merge, route_cost, set_pose, shortcut
@@ -236,13 +237,8 @@ def _why_no_route(checker: RouteChecker, site: Site, seed: int, n: int = 2000) -
     return "invalid random poses: " + (", ".join(parts) if parts else "none")
 
 
-def plan_route(site: Site, keepout: KeepOut, rover: Rover, soil: Soil, start, goal, *,
-               goal_tolerance=(0.05, math.radians(10.0)), trenching_wheel=None,
-               seed: int = 0, runs: int = 3, time_limit: float = 2.0, planner: str = "RRT",
-               traction_margin: float = 0.0, objective: str = "length", max_speed: float = 0.1,
-               max_curvature: float = 5.0, resolution: float = 0.005, max_control_steps: int = 40,
-               shortcut_iterations: int = 100, connect_radius: float = 0.4,
-               max_checks: int | None = None, reverse: bool = True, reverse_cost: float = 1.0) -> RoutePlan:
+def plan_route(site: Site, keepout: KeepOut, rover: Rover, soil: Soil, start, goal,
+               options: RouteOptions = RouteOptions(), *, trenching_wheel=None, seed: int = 0) -> RoutePlan:
     """Plan a transit from ``start`` to ``goal`` (poses (x m, y m, yaw rad)); see the module doc.
 
     Parameters
@@ -253,8 +249,8 @@ def plan_route(site: Site, keepout: KeepOut, rover: Rover, soil: Soil, start, go
         Terrain (slopes), open trenches, piles and the cable corridor.
     rover, soil : dynamics.params.Rover, dynamics.params.Soil
         Wheel geometry and the wheel model's slip and traction on this soil.
-    goal_tolerance : (float, float)
-        Position [m] and heading [rad] tolerance of the goal region, both > 0.
+    options : RouteOptions
+        How to search (planner, runs, budgets, speed and curvature limits, goal tolerance...).
     trenching_wheel : str, sequence of str, or None
         Position ("front-left", ...) of the wheel allowed in trenches, piles and
         the corridor (None: no wheel is). A sequence exempts several wheels: e.g.
@@ -263,48 +259,17 @@ def plan_route(site: Site, keepout: KeepOut, rover: Rover, soil: Soil, start, go
     seed : int
         >= 0; the same seed repeats the plan exactly. Runs use OMPL seeds
         ``1 + 1000 seed + run``.
-    runs : int
-        Seeded searches, best kept (1..999).
-    time_limit : float
-        Seconds per search (it stops earlier at its first solution).
-    planner : "RRT", "EST" or "KPIECE1"
-    traction_margin : float
-        Least net traction margin [N] a pose needs on its slope (both directions).
-    objective : "length" or "duration"
-        What the best of the runs minimises (each reverse metre or second counted
-        ``reverse_cost`` times).
-    max_speed : float
-        Largest rim speed r omega [m/s].
-    max_curvature : float
-        Largest |curvature| [1/m] (turning radius 1 / max_curvature).
-    resolution : float
-        Largest travel between checked poses [m] (propagation and verification).
-    max_control_steps : int
-        Longest a control is held, in propagation steps.
-    shortcut_iterations : int
-        Dubins / Reeds-Shepp shortcut attempts per run (0: no shortening).
-    connect_radius : float
-        Within this distance of the goal [m], a state from which a valid Dubins /
-        Reeds-Shepp curve reaches the goal pose ends the search (the curve is appended); 0: off,
-        the route ends anywhere in the goal region.
-    max_checks : int or None
-        Also stop a search after this many state validity checks (a budget that does
-        not depend on the machine's load, so a seeded plan repeats even when a run
-        fails); None: ``time_limit`` only.
-    reverse : bool
-        Allow driving backwards (Reeds-Shepp curves). False: forward only (Dubins
-        curves), routes without cusps, but it needs room to turn: in the tests'
-        2 x 1.4 m sites with a trench, forward-only searches often find nothing.
-    reverse_cost : float
-        In [1, 100]: a reverse metre (second) counts this many forward ones, in the choice of
-        the best run and in the shortcuts (a rover backs up blind of its front cameras);
-        1: length (duration) alone.
 
     Returns
     -------
     RoutePlan
         ``status`` "success" with the verified route, or "infeasible" with the reason.
     """
+    planner, runs, time_limit, max_checks = options.planner, options.runs, options.time_limit, options.max_checks
+    objective, max_speed, max_curvature = options.objective, options.max_speed, options.max_curvature
+    resolution, max_control_steps = options.resolution, options.max_control_steps
+    shortcut_iterations, connect_radius = options.shortcut_iterations, options.connect_radius
+    traction_margin, reverse, reverse_cost = options.traction_margin, options.reverse, options.reverse_cost
     t_start = time.perf_counter()
     if planner not in PLANNERS:
         raise _input_error(f"planner = '{planner}' is unknown: allowed {', '.join(PLANNERS)}")
@@ -318,8 +283,8 @@ def plan_route(site: Site, keepout: KeepOut, rover: Rover, soil: Soil, start, go
     check_range("seed", seed, 0, 2**20)
     check_range("runs", runs, 1, 999)
     check_range("time_limit", time_limit, 0, None, lo_open=True, unit="s")
-    check_range("goal_tolerance[0]", goal_tolerance[0], 0, None, lo_open=True, unit="m")
-    check_range("goal_tolerance[1]", goal_tolerance[1], 0, math.pi, lo_open=True, unit="rad")
+    check_range("goal_tolerance", options.goal_tolerance, 0, None, lo_open=True, unit="m")
+    check_range("goal_tolerance_yaw", options.goal_tolerance_yaw, 0, math.pi, lo_open=True, unit="rad")
     check_range("max_speed", max_speed, 0, None, lo_open=True, unit="m/s")
     check_range("max_curvature", max_curvature, 0, None, lo_open=True, unit="1/m")
     check_range("resolution", resolution, 0, None, lo_open=True, unit="m")
@@ -338,7 +303,7 @@ def plan_route(site: Site, keepout: KeepOut, rover: Rover, soil: Soil, start, go
     if not (myl <= site.y_range[0] and site.y_range[1] <= myh):
         raise ParameterError("site.y_range", site.y_range[1] if site.y_range[1] > myh else site.y_range[0],
                              f"[{myl:g}, {myh:g}] m (the height map)", "m")
-    tol = (float(goal_tolerance[0]), float(goal_tolerance[1]))
+    tol = (float(options.goal_tolerance), float(options.goal_tolerance_yaw))
 
     table = traction_table(soil, rover)
     terrain = TerrainRover(rover, keepout.height_map, table, resolution)
@@ -411,4 +376,4 @@ def plan_route(site: Site, keepout: KeepOut, rover: Rover, soil: Soil, start, go
                      float(durations.sum()), length, float(energy), time.perf_counter() - t_start, stats)
 
 
-__all__ = ["PLANNERS", "OBJECTIVES", "plan_route"]
+__all__ = ["PLANNERS", "OBJECTIVES", "RouteOptions", "plan_route"]

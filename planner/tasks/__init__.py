@@ -5,11 +5,12 @@
     result = plan_task(task)                            # TaskResult: status, message, passes, totals, terrain
     result, paths = solve_task_file("problems/ramp.yaml", "out/ramp")   # + result.json, terrain.npz, PNGs
 
-Modules: :mod:`.spec` (schema, :class:`Task`), :mod:`.work` (the task's state, working passes through
-the single-pass solver and :func:`dynamics.multipass.working_pass`, transits through
-:func:`planner.routes.plan_route`, the pass order), :mod:`.cable`, :mod:`.ramp` (the two tasks),
-:mod:`.result` (TaskResult), :mod:`.files` (its result.json and terrain.npz), :mod:`.plots` (the PNGs).
-Either kind of spec file, single-pass or task: :mod:`planner.run`.
+Modules: :mod:`.spec` (schema, :class:`Task`), :mod:`.work` (:class:`TaskRun`, the task being
+carried out, made of :mod:`.state`, :mod:`.own_work`, :mod:`.leads`, :mod:`.transits` and
+:mod:`.working`: a working pass through the single-pass solver and
+:func:`dynamics.multipass.working_pass`, the pass order), :mod:`.records` (the steps), :mod:`.geometry`,
+:mod:`.cable`, :mod:`.ramp` (the two tasks), :mod:`.result` (TaskResult), :mod:`.files` (its
+result.json and terrain.npz), :mod:`.plots` (the PNGs). Either kind of spec file: :mod:`planner.run`.
 """
 
 from __future__ import annotations
@@ -30,7 +31,8 @@ from planner.tasks.files import task_result_from_files, write_task_result
 from planner.tasks.ramp import plan_ramp
 from planner.tasks.result import TaskResult
 from planner.tasks.spec import TASK_KINDS, Task
-from planner.tasks.work import TaskFailed, TaskRun
+from planner.tasks.records import TaskFailed
+from planner.tasks.work import TaskRun
 
 _log = logging.getLogger(__name__)
 

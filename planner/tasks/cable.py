@@ -29,7 +29,7 @@ schedule optimiser then turns the wheel the other way (the sign of beta flips)
 and pushes the pile back.
 
 No wheel of a backfill pass may come over the laid cable's corridor (the pass's
-station check, planner.tasks.work). Each way of driving has its own backfill
+station check, planner.tasks.leads). Each way of driving has its own backfill
 line (:func:`backfill_offsets`): the ridge's offset, moved out where the rover's
 wheels at that offset would meet the corridor, on the stations and on the
 straight leads beyond them. At a bend towards the spoil (the ridge on its
@@ -49,11 +49,14 @@ import math
 
 import numpy as np
 
-from dynamics.multipass import centre_poses_for, wheel_poses
+from dynamics.paths import arc_lengths, centre_poses_for, extend, offset, resample, right_normals, wheel_poses
+from dynamics.terrain import evaluate_height
 from planner.routes.keepout import KeepOut, distance_to_polyline
 from planner.spec.targets import lateral_grid, one_side_target, pile_target
-from planner.tasks.work import (LEAD_STEP, OVER_LAID_CABLE, PassRecord, TaskFailed, TaskRun, across, along_poses,
-                                arc_lengths, extend, offset, resample, right_normals, station_target)
+from planner.tasks.geometry import LEAD_STEP, across, along_poses
+from planner.tasks.records import OVER_LAID_CABLE, PassRecord, TaskFailed
+from planner.tasks.work import TaskRun
+from planner.tasks.working import station_target
 
 #: Smallest remaining depth / deficit a pass target asks for [m] (below it the trench model's blends
 #: are not accurate: docs/trench.md, smooth-variant limits).
@@ -65,7 +68,7 @@ MIN_TARGET = 0.002
 #: targets left the floor where it was; with 10 mm each pass gains.
 MIN_DIG_TARGET = 0.010
 
-#: The work (planner.tasks.work, Own work) of every dig and backfill pass and of the laid cable's corridor.
+#: The work (docs/multipass.md, Own work) of every dig and backfill pass and of the laid cable's corridor.
 WORK = "cable"
 
 #: Largest depth or height one pass's target asks for, as a fraction of the wheel radius.
@@ -89,7 +92,7 @@ def backfill_offsets(run: TaskRun, line: np.ndarray, base: float, sigma: float, 
     ``line`` (N, 2): the prolonged route, in its own order; the backfill line is its
     offset ``sigma * d`` (sigma: +1 right of the route, -1 left, the pile side) driven
     ``direction`` ("forward": in ``line``'s order). Every LEAD_STEP along the pass's
-    centre poses (:func:`planner.tasks.work.along_poses`, as the station check) and
+    centre poses (:func:`planner.tasks.geometry.along_poses`, as the station check) and
     along the straight prolongations its leads may drive (``routes.max_lead`` before
     the first pose and beyond the last), each lookup point of each of the four wheels
     (:meth:`planner.routes.KeepOut.lookup`) must lie farther from the cable's axis
@@ -208,8 +211,6 @@ def _point_at(pts: np.ndarray, arcs: np.ndarray, s: float) -> np.ndarray:
 
 def plan_cable_burial(run: TaskRun) -> dict:
     """Carry out the cable burial on ``run``; returns the ``cable`` block of the result (raises TaskFailed)."""
-    from dynamics.terrain import evaluate_height
-
     task, cable = run.task, run.task.cable
     wheel = task.rover.wheel
     route = resample(cable.route, task.station_spacing)

@@ -12,7 +12,7 @@ from planner.errors import ResultFileError
 from planner.io import atomic_write, atomic_write_json, open_input, remove_file
 from planner.tasks.plots import write_task_plots
 from planner.tasks.result import RESULT_JSON, TERRAIN_NPZ, TaskResult
-from planner.tasks.work import PassRecord
+from planner.tasks.records import PassRecord
 
 #: The top-level keys of a task's result.json that are not its task block (a ramp's block sits beside them).
 _RESULT_KEYS = ("name", "task", "status", "message", "problem", "passes", "totals", "site")

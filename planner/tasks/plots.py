@@ -24,6 +24,7 @@ matplotlib.use("Agg")  # files only; never a window
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.patches import Circle, Polygon  # noqa: E402
+from matplotlib.path import Path as MplPath  # noqa: E402
 
 from dynamics.terrain import HeightMap, evaluate_height  # noqa: E402
 from planner.io import atomic_savefig  # noqa: E402
@@ -164,8 +165,6 @@ def plot_cover(result: TaskResult):
         r = result.problem["ramp"]
         a0, a1 = np.asarray(r["axis"][0], float), np.asarray(r["axis"][1], float)
         u = (a1 - a0) / np.linalg.norm(a1 - a0)
-        from matplotlib.path import Path as MplPath
-
         X, Y = np.meshgrid(result.x, result.y, indexing="ij")
         inside = MplPath(np.asarray(r["footprint"])).contains_points(
             np.column_stack([X.ravel(), Y.ravel()])).reshape(X.shape)

@@ -25,9 +25,12 @@ from __future__ import annotations
 import numpy as np
 from matplotlib.path import Path as MplPath
 
+from dynamics.paths import resample
+from dynamics.terrain import evaluate_height
 from planner.spec.targets import lateral_grid, pile_target
 from planner.tasks.cable import MAX_TARGET_FRACTION, MIN_TARGET
-from planner.tasks.work import TaskFailed, TaskRun, resample
+from planner.tasks.records import TaskFailed
+from planner.tasks.work import TaskRun
 
 #: Lateral clearance [m] between the wheel's side and the footprint's edge.
 BORROW_CLEARANCE = 0.01
@@ -85,8 +88,6 @@ def plan_ramp(run: TaskRun) -> dict:
             if not ok.any():
                 heights.append(0.0)
                 continue
-            from dynamics.terrain import evaluate_height
-
             z = evaluate_height(run.height_map, pts[ok, 0], pts[ok, 1])
             zz0 = evaluate_height(run.initial_map, pts[ok, 0], pts[ok, 1])
             d = float(np.mean(zz0 + target_rel(np.full(ok.sum(), sk)) - z))

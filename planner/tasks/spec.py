@@ -23,7 +23,7 @@ See docs/multipass.md for every key.
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 from typing import Literal
 
@@ -37,6 +37,7 @@ from dynamics.paths import arc_lengths, resample
 from dynamics.trench import DEFAULT_TRENCH_MODEL
 from planner.problem import Constraints, SolverOptions, Weights
 from planner.result import _jsonable
+from planner.routes.options import RouteOptions
 from planner.routes.site import _segments_cross
 from planner.errors import SpecError
 from planner.spec.fields import Model, ranged, ranged_int
@@ -128,25 +129,26 @@ class PassesSpec(Model):
 
 
 @dataclass(frozen=True)
-class RouteOptions:
-    """Transit options (SI, radians) handed to :func:`planner.routes.plan_route`; the defaults of ``routes:``."""
+class TransitOptions:
+    """A task's transits (SI, radians): the route search, handed to :func:`planner.routes.plan_route`
+    whole, the wheels' no-go thresholds between passes and the longest lead; the ``routes:`` section."""
 
-    planner: str = "RRT"
-    runs: int = 2
-    time_limit: float = 60.0
-    max_checks: int = 300_000
-    max_speed: float = 0.1
-    max_curvature: float = 5.0
+    search: RouteOptions = RouteOptions()
     trench_depth: float = 0.015
     pile_height: float = 0.015
-    goal_tolerance: float = 0.03
-    goal_tolerance_yaw: float = math.radians(10.0)
-    traction_margin: float = 0.0
     max_lead: float = 1.2
-    reverse_cost: float = 2.0
+
+    def to_dict(self) -> dict:
+        """The ``routes`` of a task result's ``problem``: the spec section's keys, in its order (angles in rad)."""
+        s = self.search
+        return {"planner": s.planner, "runs": s.runs, "time_limit": s.time_limit, "max_checks": s.max_checks,
+                "max_speed": s.max_speed, "max_curvature": s.max_curvature, "trench_depth": self.trench_depth,
+                "pile_height": self.pile_height, "goal_tolerance": s.goal_tolerance,
+                "goal_tolerance_yaw": s.goal_tolerance_yaw, "traction_margin": s.traction_margin,
+                "max_lead": self.max_lead, "reverse_cost": s.reverse_cost}
 
 
-_RO = RouteOptions()
+_RO, _TO = RouteOptions(), TransitOptions()
 
 
 class RoutesSpec(Model):
@@ -160,12 +162,12 @@ class RoutesSpec(Model):
     max_checks: ranged_int(1000, 10**8) = _RO.max_checks
     max_speed: ranged(0.0, 2.0, lo_open=True, unit="m/s") = _RO.max_speed
     max_curvature: ranged(0.0, 100.0, lo_open=True, unit="1/m") = _RO.max_curvature
-    trench_depth: ranged(0.0, 1.0, lo_open=True, unit="m") = _RO.trench_depth
-    pile_height: ranged(0.0, 1.0, lo_open=True, unit="m") = _RO.pile_height
+    trench_depth: ranged(0.0, 1.0, lo_open=True, unit="m") = _TO.trench_depth
+    pile_height: ranged(0.0, 1.0, lo_open=True, unit="m") = _TO.pile_height
     goal_tolerance: ranged(0.0, 1.0, lo_open=True, unit="m") = _RO.goal_tolerance
     goal_tolerance_deg: ranged(0.0, 180.0, lo_open=True, unit="deg") = math.degrees(_RO.goal_tolerance_yaw)
     traction_margin: ranged(-1e4, 1e4, unit="N") = _RO.traction_margin
-    max_lead: ranged(0.0, 10.0, lo_open=True, unit="m") = _RO.max_lead
+    max_lead: ranged(0.0, 10.0, lo_open=True, unit="m") = _TO.max_lead
     # A reverse metre counts this many forward ones when transits are chosen and shortened.
     reverse_cost: ranged(1.0, 100.0) = _RO.reverse_cost
 
@@ -241,12 +243,12 @@ class _TaskBase(BaseSpec):
             circles=tuple(tuple(c) for c in s.circles), polygons=tuple(tuple(map(tuple, p)) for p in s.polygons),
             start=(self.start.x, self.start.y, self.start.heading_deg * DEG),
             speed=self.passes.speed, station_spacing=self.passes.station_spacing,
-            routes=RouteOptions(planner=r.planner, runs=r.runs, time_limit=r.time_limit, max_checks=r.max_checks,
-                                max_speed=r.max_speed,
-                                max_curvature=r.max_curvature, trench_depth=r.trench_depth,
-                                pile_height=r.pile_height, goal_tolerance=r.goal_tolerance,
-                                goal_tolerance_yaw=r.goal_tolerance_deg * DEG, traction_margin=r.traction_margin,
-                                max_lead=r.max_lead, reverse_cost=r.reverse_cost),
+            routes=TransitOptions(
+                replace(_RO, planner=r.planner, runs=r.runs, time_limit=r.time_limit, max_checks=r.max_checks,
+                        max_speed=r.max_speed, max_curvature=r.max_curvature, goal_tolerance=r.goal_tolerance,
+                        goal_tolerance_yaw=r.goal_tolerance_deg * DEG, traction_margin=r.traction_margin,
+                        reverse_cost=r.reverse_cost),
+                trench_depth=r.trench_depth, pile_height=r.pile_height, max_lead=r.max_lead),
             constraints=self.constraints.build(rover), weights=self.objective.build(), solver=self.solver.build())
 
 
@@ -265,7 +267,7 @@ def _route_clear_of_itself(spec: "_TaskBase", points, reach: float, path: str) -
     Two points of the route more than 2 ``reach`` apart along it but within ``reach`` of each other
     in the plane (a route that crosses itself, or doubles back beside itself) would put the rover's
     wheels in its own trench there: the passes' own work is judged by work, not by place
-    (planner.tasks.work, Own work). The route is sampled at most ``reach / 8`` apart along its length.
+    (docs/multipass.md, Own work). The route is sampled at most ``reach / 8`` apart along its length.
     """
     q = resample(points, reach / 8)
     t, n = arc_lengths(q), len(q)
@@ -385,7 +387,7 @@ class Task:
     start: tuple
     speed: float
     station_spacing: float
-    routes: RouteOptions
+    routes: TransitOptions
     constraints: Constraints
     weights: Weights
     solver: SolverOptions
@@ -394,7 +396,9 @@ class Task:
 
     def to_dict(self) -> dict:
         """Plain data (the ``problem`` of result.json); infinities as None."""
-        return _jsonable(asdict(self))
+        out = asdict(self)
+        out["routes"] = self.routes.to_dict()
+        return _jsonable(out)
 
 
-__all__ = ["MAX_SITE_NODES", "TASK_KINDS", "CableBurialSpec", "RampSpec", "Task", "CableTask", "RampTask", "RouteOptions"]
+__all__ = ["MAX_SITE_NODES", "TASK_KINDS", "CableBurialSpec", "RampSpec", "Task", "CableTask", "RampTask", "TransitOptions"]
