@@ -15,6 +15,7 @@ import numpy as np
 
 from dynamics.branching import Ops
 from dynamics.params import DEG, MAX_EXPONENT, Soil, Wheel
+from dynamics.trench import DEFAULT_TRENCH_MODEL, trench_section
 from dynamics.wheel import evaluate_wheel
 from dynamics.wheel_closed_form import closed_form_state
 from planner.calibration.model import predict, rms_rows
@@ -74,7 +75,14 @@ TESTBED_FIT = ("k_phi", "shear_modulus_x", "shear_modulus_y", "c1", "c2", "rebou
 
 @dataclass(frozen=True)
 class FitSettings:
-    """Weights and solver settings of :func:`fit`."""
+    """Weights and solver settings of :func:`fit`.
+
+    ``sigma_depth`` weighs the trials' measured trench depths (:attr:`Trials.depth`, if any).
+    ``prior``: (field, sigma [SI]) pairs, a Gaussian prior on fitted fields around the base soil's
+    values, added to the objective as ((value - base) / sigma)^2: a regularised update from the base
+    soil. ``model``: the wheel model the fit is judged on (the NLP is on the smooth closed form);
+    ``trench_model``: the reading of the trench model the depths are predicted with.
+    """
 
     sigma_force: float = 1.0  # N
     sigma_sinkage: float = 0.003  # m ("uncertain by a few mm")
@@ -83,6 +91,10 @@ class FitSettings:
     sharpness: float = 3.0
     seed: int = 0
     max_iter: int = 600
+    sigma_depth: float = 0.002  # m
+    prior: tuple[tuple[str, float], ...] = ()
+    model: str = "reference"
+    trench_model: str = DEFAULT_TRENCH_MODEL
 
 
 
@@ -120,12 +132,18 @@ def check_names(base: Soil, names) -> tuple[str, ...]:
 
 
 
-def objective_exact(soil: Soil, wheel: Wheel, trials: Trials, settings: FitSettings) -> tuple[float, dict]:
-    """The fit's objective on the exact reference model from load (not-carried trials included)."""
-    p = predict(soil, wheel, trials)
+def objective_exact(soil: Soil, wheel: Wheel, trials: Trials, settings: FitSettings,
+                    base: Soil | None = None) -> tuple[float, dict]:
+    """The fit's objective on the exact model (``settings.model``) from load (not-carried trials included),
+    with the measured depths and the prior (:class:`FitSettings`) if there are any."""
+    p = predict(soil, wheel, trials, model=settings.model, trench_model=settings.trench_model)
     sf, sz, sw = settings.sigma_force, settings.sigma_sinkage, settings.sigma_load
     j = (np.sum(((p["Fx"] - trials.Fx) / sf) ** 2) + np.sum(((p["Fy"] - trials.Fy) / sf) ** 2)
          + np.sum(((p["sinkage"] - trials.sinkage) / sz) ** 2) + np.sum(((p["Fz"] - trials.load) / sw) ** 2))
+    if trials.depth is not None:
+        measured = np.isfinite(trials.depth)
+        j += np.sum(((p["depth"][measured] - trials.depth[measured]) / settings.sigma_depth) ** 2)
+    j += sum(((getattr(soil, n) - getattr(base, n)) / sigma) ** 2 for n, sigma in settings.prior) if base else 0.0
     return float(j), p
 
 
@@ -152,6 +170,17 @@ def _nlp(base: Soil, wheel: Wheel, trials: Trials, names, settings: FitSettings)
     sf, sz, sw = settings.sigma_force, settings.sigma_sinkage, settings.sigma_load
     r = ca.vertcat(((fx - ca.DM(trials.Fx).T) / sf).T, ((fy - ca.DM(trials.Fy).T) / sf).T,
                    ((tips - ca.DM(trials.sinkage).T) / sz).T, ((fz - ca.DM(trials.load).T) / sw).T)
+    if trials.depth is not None and np.isfinite(trials.depth).any():
+        m = np.flatnonzero(np.isfinite(trials.depth))
+        sec = trench_section(soil, wheel, z, s, b, ops=Ops.smooth(settings.sharpness),
+                             trench_model=settings.trench_model)
+        depth = ca.Function("trial_depth", [z, s, b, u], [sec["depth"]]).map(len(m))(
+            ca.exp(logz[m.tolist()]).T, ca.DM(np.minimum(trials.slip_ratio[m], 0.999)).T,
+            ca.DM(trials.slip_angle[m]).T, ca.repmat(u, 1, len(m)))
+        r = ca.vertcat(r, ((depth - ca.DM(trials.depth[m]).T) / settings.sigma_depth).T)
+    prior = [(values[n] - getattr(base, n)) / sigma for n, sigma in settings.prior if n in values]
+    if prior:
+        r = ca.vertcat(r, *prior)
     x = ca.vertcat(u, logz)
     # the largest exponent over all slips stays in Soil's range (n0 + max(n1, n2) + n3 <= MAX_EXPONENT)
     ex = {k: values.get(k, getattr(base, k)) for k in
@@ -250,7 +279,7 @@ def fit(trials: Trials, wheel: Wheel, base: Soil, names, *, settings: FitSetting
         values, excess = within_exponent_limit(
             base, {n: FIT_RANGES[n].from_unit(float(uf[i])) for i, n in enumerate(names)})
         soil = soil_from_values(base, values, name, source)
-        j, pred = objective_exact(soil, wheel, trials, settings)
+        j, pred = objective_exact(soil, wheel, trials, settings, base)
         rec = {"start": {n: float(v) for n, v in zip(names, u0)}, "values": values,
                "nlp_objective": float(sol["f"]), "exact_objective": j,
                "status": solver.stats()["return_status"], "exponent_excess": excess}
@@ -262,7 +291,7 @@ def fit(trials: Trials, wheel: Wheel, base: Soil, names, *, settings: FitSetting
     assert best is not None
     # the NLP is solved on the smooth closed form with the sinkages free: its optimum can score worse
     # on the exact reference model than the soil it started from, which is then said, not hidden
-    base_objective, base_prediction = objective_exact(base, wheel, trials, settings)
+    base_objective, base_prediction = objective_exact(base, wheel, trials, settings, base)
     return FitResult(soil=best[1], names=names, objective=best[0], starts=records, prediction=best[2],
                      base_objective=base_objective, base_prediction=base_prediction)
 

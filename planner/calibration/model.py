@@ -10,6 +10,7 @@ import numpy as np
 
 from dynamics.branching import EXACT, Ops
 from dynamics.params import Soil, Wheel
+from dynamics.trench import DEFAULT_TRENCH_MODEL, trench_function
 from dynamics.wheel import evaluate_wheel
 from planner.calibration.trials import Trials
 
@@ -49,13 +50,16 @@ def lowest_sinkage(soil: Soil, wheel: Wheel, trials: Trials, *, model: str = "re
 
 
 
-def predict(soil: Soil, wheel: Wheel, trials: Trials, *, model: str = "reference", ops: Ops = EXACT) -> dict:
+def predict(soil: Soil, wheel: Wheel, trials: Trials, *, model: str = "reference", ops: Ops = EXACT,
+            trench_model: str = DEFAULT_TRENCH_MODEL) -> dict:
     """Model outputs at the trials' loads, in the measured quantities (exact reference model by default).
 
     The sinkage is :func:`lowest_sinkage`. Returns arrays ``Fx`` (force along
     the heading, frontal bulldozing included), ``Fy``, ``sinkage`` (grouser
     tips, m), ``Fz`` and ``carried``. A trial the model cannot carry below 2 r
     is evaluated at the sinkage of its largest Fz and flagged ``carried=False``.
+    Trials with depths also get ``depth``: the trench the wheel digs there
+    (``trench_model``'s reading, :mod:`dynamics.trench`) [m].
     """
     s = np.minimum(trials.slip_ratio, 0.999)
     z = lowest_sinkage(soil, wheel, trials, model=model, ops=ops)
@@ -66,13 +70,18 @@ def predict(soil: Soil, wheel: Wheel, trials: Trials, *, model: str = "reference
                             sinkage=grid[None, :], model=model, ops=ops)["Fz"]
         z = np.where(carried, z, grid[np.argmax(fz, axis=1)])
     out = evaluate_wheel(soil, wheel, slip_ratio=s, slip_angle=trials.slip_angle, sinkage=z, model=model, ops=ops)
-    return {
+    pred = {
         "Fx": out["Fx"] - out["bulldozing"],
         "Fy": out["Fy"],
         "sinkage": out["sinkage"] + wheel.grouser_height,
         "Fz": out["Fz"],
         "carried": carried,
     }
+    if trials.depth is not None:
+        f = trench_function(soil, wheel, (), ops=ops, trench_model=trench_model)
+        depth = f.map(len(trials))(out["sinkage"][None, :], s[None, :], trials.slip_angle[None, :])
+        pred["depth"] = np.asarray(depth[f.name_out().index("depth")]).ravel()
+    return pred
 
 
 

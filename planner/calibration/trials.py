@@ -29,6 +29,8 @@ class Trials:
     Fx: np.ndarray
     Fy: np.ndarray
     sinkage: np.ndarray
+    #: Measured trench depth [m] per trial (NaN where not measured), or None: no depths (a trials file has none).
+    depth: np.ndarray | None = None
     header: str = ""
     source: str = ""
 
@@ -37,7 +39,9 @@ class Trials:
 
     def subset(self, mask: np.ndarray) -> "Trials":
         keys = ("slip_angle", "slip_ratio", "load", "Fx", "Fy", "sinkage")
-        return Trials(**{k: getattr(self, k)[mask] for k in keys}, header=self.header, source=self.source)
+        depth = None if self.depth is None else self.depth[mask]
+        return Trials(**{k: getattr(self, k)[mask] for k in keys}, depth=depth, header=self.header,
+                      source=self.source)
 
     @property
     def slip_angle_deg(self) -> np.ndarray:
