@@ -53,6 +53,7 @@ COMMANDS = {
     "plot": "Redraw the plots of a result.json.",
     "batch": "Solve many specs, folders and sweeps on a local process pool or on Dask.",
     "calibrate": "Fit soil parameters to measured single-wheel trials; write the soil file, report, plots.",
+    "replan": "Drive a spec's plan on a truth soil, re-estimating the soil and re-planning as it digs.",
     "screw": "Evaluate a Screw Drive Rover (or one screw unit): drawbar pull, lateral force, torque.",
     "drill": "Evaluate a conical screw drill at a depth: torque, thrust, power.",
 }

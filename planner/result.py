@@ -410,5 +410,9 @@ def _jsonable(obj):
     return obj
 
 
+#: The JSON form of plain data (numpy scalars and arrays, tuples; inf and NaN as None), for other result files.
+jsonable = _jsonable
+
+
 __all__ = ["STATUSES", "CONSTRAINT_GROUPS", "ResultDataError", "WarmStart", "SolverStats", "Verification", "Station",
-           "Profiles", "ScenarioOutcome", "RobustSummary", "Result"]
+           "Profiles", "ScenarioOutcome", "RobustSummary", "Result", "jsonable"]

@@ -244,3 +244,20 @@ def test_worst_objective_is_at_least_the_mean_objective():
     assert worst.solver.exact_objective >= mean.solver.exact_objective
     # each schedule is the better one by its own measure
     assert jw.max() <= jm.max() * (1 + 1e-6) and jm.mean() <= jw.mean() * (1 + 1e-6)
+
+
+@pytest.mark.parametrize("spec", ["k10-rear", "depth-ramp", "testbed"])
+def test_soil_fields_as_stage_inputs_evaluate_as_the_baked_soil(spec):
+    """The parametric stage (free pivots, static loads, fixed sinkage) gives the baked stage's numbers."""
+    from planner.schedule.evaluation import evaluate
+
+    p = load_problem(PROBLEMS / f"{spec}.yaml")
+    n = p.n_stations
+    rng = np.random.default_rng(1)
+    u = np.vstack([rng.uniform(0.1, 0.7, n), rng.uniform(-0.5, 0.5, n), rng.uniform(0.1, 0.5, n)])
+    names = ("friction_angle", "cohesion", "sinkage_exponent", "k_phi", "shear_modulus_x")
+    for exact in (True, False):
+        a = evaluate(p, *u, exact=exact)
+        b = evaluate(p, *u, exact=exact, soil_inputs=names)
+        for k in ("net_traction", "lateral_margin", "z_t", "z_df", "depth", "profile_cost", "torque_t", "load_t"):
+            np.testing.assert_allclose(b[k], a[k], rtol=1e-9, atol=1e-12, err_msg=k)

@@ -13,6 +13,7 @@ target tolerance. docs/robust.md.
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import logging
 import math
 import time
@@ -79,7 +80,7 @@ class RobustSolver(ScheduleSolver):
             return assemble_result(problem.nominal, "infeasible", pre, None, None,
                                    SolverStats(0, "not-run", 0.0, math.nan, 0))
         nominal = self.plain.solve(problem.nominal, progress=progress)
-        u_nominal = _schedule(nominal)
+        u_nominal = schedule_rows(nominal)
         p = self.nlp.params(problem, tie_break=True)
         bnds = self.nlp.bounds(problem, {})
         s0 = float(problem.solver.sharpness)
@@ -127,10 +128,12 @@ class RobustSolver(ScheduleSolver):
     # -- the steps -------------------------------------------------------------------
     def _solve_starts(self, problem: Problem, p, bnds, u_nominal, progress: bool) -> list[dict]:
         """Runs from the nominal schedule (warm-start mode, as the anchor start), then the coarse-grid starts."""
-        grid = coarse_grid(problem)
-        starts = [] if u_nominal is None else [u_nominal]
-        starts += grid_starts(problem.nominal, grid, grid_evaluation(problem.nominal, grid, exact=True),
-                              max(problem.solver.multistart, 1))
+        def fallback():  # the coarse-grid schedules, only if the nominal start fails
+            grid = coarse_grid(problem)
+            yield from grid_starts(problem.nominal, grid, grid_evaluation(problem.nominal, grid, exact=True),
+                                   max(problem.solver.multistart, 1))
+
+        starts = itertools.chain([] if u_nominal is None else [u_nominal], fallback())
         runs = []
         for i, u in enumerate(starts):
             x0 = self.initial_x(problem, u)
@@ -171,7 +174,7 @@ class RobustSolver(ScheduleSolver):
         out = []
         for j, (sc, rep) in enumerate(zip(problem.robust.scenarios, report.reports)):
             pj = scenario_problem(problem, j)
-            err, margin = _errors_and_margin(pj, rep)
+            err, margin = errors_and_margin(pj, rep)
             status = ("verification-failed" if not rep.passed else
                       "target-not-reached" if err > problem.target.rms_tolerance else "success")
             msg = rep.message() if status != "target-not-reached" else (
@@ -179,7 +182,7 @@ class RobustSolver(ScheduleSolver):
             nominal = dict(nominal_status="", nominal_rms_error=math.nan, nominal_least_traction_margin=math.nan)
             if u_nominal is not None:
                 nrep = verify(pj, *u_nominal, soil_inputs=self.key.soil_inputs)
-                nerr, nmargin = _errors_and_margin(pj, nrep)
+                nerr, nmargin = errors_and_margin(pj, nrep)
                 nominal = dict(nominal_status=("verification-failed" if not nrep.passed else "target-not-reached"
                                                if nerr > problem.target.rms_tolerance else "success"),
                                nominal_rms_error=nerr, nominal_least_traction_margin=nmargin)
@@ -203,7 +206,7 @@ def robust_verify(problem: Problem, u: np.ndarray, soil_inputs: tuple[str, ...] 
     return RobustReport([sc.name for sc in problem.robust.scenarios], reports, nominal)
 
 
-def _errors_and_margin(problem: Problem, report: VerificationReport) -> tuple[float, float]:
+def errors_and_margin(problem: Problem, report: VerificationReport) -> tuple[float, float]:
     """(worst station's RMS profile error [m], least traction margin [N]) of an exact evaluation."""
     ev = report.evaluation
     err = profile_errors(problem, ev["z"])
@@ -218,7 +221,7 @@ def _combine(problem: Problem, objectives: np.ndarray) -> float:
     return float(np.max(objectives) if problem.robust.objective == "worst" else np.mean(objectives))
 
 
-def _schedule(result: Result) -> np.ndarray | None:
+def schedule_rows(result: Result) -> np.ndarray | None:
     """The (s_t, beta_t [rad], s_d) rows of a result's schedule, or None if it has none."""
     if not result.stations:
         return None
@@ -230,4 +233,5 @@ def solve(problem: Problem, *, warm_start: WarmStart | None = None, progress: bo
     return RobustSolver(problem).solve(problem, warm_start=warm_start, progress=progress)
 
 
-__all__ = ["RobustSolver", "RobustReport", "robust_verify", "scenario_problem", "solve"]
+__all__ = ["RobustSolver", "RobustReport", "robust_verify", "scenario_problem", "errors_and_margin", "schedule_rows",
+           "solve"]

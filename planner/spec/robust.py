@@ -44,8 +44,8 @@ _PERCENT = re.compile(r"^\s*(\d+(?:\.\d*)?|\.\d+)\s*%\s*$")
 _SPREAD_RULE = "allowed a number >= 0 (absolute, in the key's unit) or 'P%' (relative, 0 <= P < 100)"
 
 
-def _spread(v: Any) -> tuple[str, float]:
-    """("abs", spread in the key's unit) or ("rel", fraction) from a spread as written."""
+def parse_spread(v: Any) -> tuple[str, float]:
+    """("abs", spread in the key's unit) or ("rel", fraction) from a spread as written; ValueError if neither."""
     if isinstance(v, (int, float)) and not isinstance(v, bool):
         if math.isfinite(v) and v >= 0:
             return ("abs", float(v))
@@ -53,7 +53,14 @@ def _spread(v: Any) -> tuple[str, float]:
         m = _PERCENT.match(v)
         if m and float(m.group(1)) < 100:
             return ("rel", float(m.group(1)) / 100)
-    raise PydanticCustomError("spread", _SPREAD_RULE)
+    raise ValueError(_SPREAD_RULE)
+
+
+def _spread(v: Any) -> tuple[str, float]:
+    try:
+        return parse_spread(v)
+    except ValueError:
+        raise PydanticCustomError("spread", _SPREAD_RULE) from None
 
 
 Spread = Annotated[Any, AfterValidator(_spread)]
@@ -178,5 +185,5 @@ def _with(base: Soil, values: dict[str, float]) -> Soil:
     return base.replace(**fields)
 
 
-__all__ = ["MAX_SCENARIOS", "PERTURB_KEYS", "RobustSpec", "soils_list", "PerturbSpec", "changes", "latin_hypercube",
+__all__ = ["MAX_SCENARIOS", "PERTURB_KEYS", "RobustSpec", "soils_list", "parse_spread", "PerturbSpec", "changes", "latin_hypercube",
            "spread_interval", "sample_soils"]
